@@ -1,0 +1,19 @@
+"""Entry point of the ``ambit`` command: one sub-command group per layer."""
+
+from __future__ import annotations
+
+import typer
+
+from ambit_lab.cli import robots
+
+app = typer.Typer(
+    name="ambit",
+    help="ambit-lab: anticipatory, multimodal body recruitment on humanoids.",
+    no_args_is_help=True,
+    add_completion=False,
+)
+app.add_typer(robots.app, name="robots")
+
+
+if __name__ == "__main__":
+    app()

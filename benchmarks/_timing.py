@@ -1,0 +1,26 @@
+"""Timing helper shared by the benchmarks: medians and tails of repeated calls."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+
+def time_calls(fn: Callable[[], object], n: int, warmup: int = 20) -> dict[str, float]:
+    """Call ``fn`` ``n`` times after a warm-up; return median / p99 / mean wall time [us]."""
+    for _ in range(warmup):
+        fn()
+    samples = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        fn()
+        samples[i] = time.perf_counter() - t0
+    us = samples * 1e6
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "mean_us": float(np.mean(us)),
+        "n": n,
+    }
