@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ambit_lab.cli import robots
+from ambit_lab.cli import robots, tasks
 
 app = typer.Typer(
     name="ambit",
@@ -13,6 +13,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(robots.app, name="robots")
+app.add_typer(tasks.app, name="tasks")
 
 
 if __name__ == "__main__":

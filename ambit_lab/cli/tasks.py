@@ -1,0 +1,118 @@
+"""``ambit tasks``: make and inspect task shards, check hand-written task files."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any, Literal, NoReturn
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+from rich.table import Table
+
+from ambit_lab.tasks import (
+    TaskError,
+    load_task_file,
+    make_shard,
+    read_shard,
+    shard_spec,
+    write_shard,
+)
+
+app = typer.Typer(
+    help="Task suite: make a shard, show a shard, check a task file.", no_args_is_help=True
+)
+console = Console()
+err_console = Console(stderr=True)
+
+JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
+
+
+def _fail(err: Exception) -> NoReturn:
+    err_console.print(f"[red]error:[/red] {err}")
+    raise typer.Exit(code=2)
+
+
+def _print_json(data: Any) -> None:
+    sys.stdout.write(json.dumps(data, indent=2) + "\n")
+
+
+@app.command("make")
+def make(
+    out: Annotated[Path, typer.Option("--out", help="Folder to write the shard into.")],
+    robot: Annotated[str, typer.Option("--robot", help="Robot name (r1, g1).")] = "r1",
+    shard: Annotated[
+        Literal["main", "narrow"], typer.Option("--shard", help="Shard kind.")
+    ] = "main",
+    count: Annotated[
+        int | None, typer.Option("--count", min=1, help="Episodes (default: the kind's).")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Shard seed.")] = 0,
+) -> None:
+    """Draw a task shard and write episodes.parquet + shard.json into OUT."""
+    spec = shard_spec(shard)
+    n = spec.count if count is None else count
+    try:
+        with Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=err_console,
+        ) as bar:
+            job = bar.add_task(f"{shard} shard, {robot}, seed {seed}", total=n)
+            result = make_shard(robot, spec.cfg, seed, n, progress=lambda k: bar.advance(job, k))
+        write_shard(result, out)
+    except (TaskError, KeyError, ValueError) as err:
+        _fail(err)
+    console.print(f"wrote {n} episodes to {out} (content sha256 {result.content_sha256})")
+
+
+@app.command("show")
+def show(
+    shard_dir: Annotated[Path, typer.Argument(help="A folder written by `ambit tasks make`.")],
+    as_json: JsonFlag = False,
+) -> None:
+    """Verify a shard's hashes and print its robot, seed, hash and episodes per family."""
+    try:
+        s = read_shard(shard_dir)
+    except TaskError as err:
+        _fail(err)
+    info: dict[str, Any] = {
+        "robot": s.robot,
+        "kind": s.kind,
+        "seed": s.seed,
+        "count": s.count,
+        "content_sha256": s.content_sha256,
+        "family_counts": s.family_counts(),
+        "duration_s": {
+            "min": float(s.episodes["duration_s"].min()),
+            "max": float(s.episodes["duration_s"].max()),
+        },
+    }
+    if as_json:
+        _print_json(info)
+        return
+    console.print(
+        f"{s.kind} shard for {s.robot}: {s.count} episodes, seed {s.seed}, "
+        f"T in [{info['duration_s']['min']:.2f}, {info['duration_s']['max']:.2f}] s"
+    )
+    console.print(f"content sha256 {s.content_sha256} (verified)")
+    table = Table("family", "episodes")
+    for family, n in info["family_counts"].items():
+        table.add_row(family, str(n))
+    console.print(table)
+
+
+@app.command("check")
+def check(
+    task_file: Annotated[Path, typer.Argument(help="A task file (.json, .yaml, .yml).")],
+) -> None:
+    """Validate a hand-written task file; the error names the offending field."""
+    try:
+        task = load_task_file(task_file)
+    except TaskError as err:
+        _fail(err)
+    console.print(f"ok: {task!r}")
