@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ambit_lab.cli import robots, tasks
+from ambit_lab.cli import control, robots, tasks
 
 app = typer.Typer(
     name="ambit",
@@ -14,6 +14,7 @@ app = typer.Typer(
 )
 app.add_typer(robots.app, name="robots")
 app.add_typer(tasks.app, name="tasks")
+app.command("track")(control.track_cmd)
 
 
 if __name__ == "__main__":

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from typing import Annotated, Any
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich.table import Table
 
+from ambit_lab.cli.common import JsonFlag, console, err_console, fail, print_json
 from ambit_lab.model import (
     ModelError,
     fetch_assets,
@@ -24,19 +22,6 @@ from ambit_lab.model.assets import cache_root
 app = typer.Typer(
     help="Robot models: list, info, consistency checks, asset download.", no_args_is_help=True
 )
-console = Console()
-err_console = Console(stderr=True)
-
-JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
-
-
-def _fail(err: Exception) -> None:
-    err_console.print(f"[red]error:[/red] {err}")
-    raise typer.Exit(code=2)
-
-
-def _print_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2) + "\n")
 
 
 @app.command("list")
@@ -51,7 +36,7 @@ def list_robots(as_json: JsonFlag = False) -> None:
             where = None
         rows.append({"name": name, "description": cfg.description, "assets": where})
     if as_json:
-        _print_json(rows)
+        print_json(rows)
         return
     table = Table("robot", "description", "upstream files")
     for row in rows:
@@ -121,10 +106,9 @@ def info(
     try:
         data = robot_info(name)
     except ModelError as err:
-        _fail(err)
-        return
+        fail(err)
     if as_json:
-        _print_json(data)
+        print_json(data)
         return
     console.print(f"[bold]{data['name']}[/bold]: {data['description']}")
     console.print(f"assets: {data['assets']}")
@@ -182,10 +166,9 @@ def check(
     try:
         report = consistency_report(load_robot(name), seed=seed)
     except ModelError as err:
-        _fail(err)
-        return
+        fail(err)
     if as_json:
-        _print_json(report)
+        print_json(report)
     else:
         table = Table("figure", "value")
         for key, value in report.items():
@@ -226,7 +209,6 @@ def fetch(
                 progress=lambda done, total, path: bar.update(task, completed=done),
             )
     except (ModelError, OSError) as err:
-        _fail(err)
-        return
+        fail(err)
     console.print(f"installed {len(cfg.assets)} files, sha256 verified, in {folder}")
     console.print(f"(user cache: {cache_root()})")

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
-from typing import Annotated, Any, Literal, NoReturn
+from typing import Annotated, Any, Literal
 
 import typer
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
+from ambit_lab.cli.common import JsonFlag, console, err_console, fail, print_json
 from ambit_lab.tasks import (
     TaskError,
     load_task_file,
@@ -24,19 +22,6 @@ from ambit_lab.tasks import (
 app = typer.Typer(
     help="Task suite: make a shard, show a shard, check a task file.", no_args_is_help=True
 )
-console = Console()
-err_console = Console(stderr=True)
-
-JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
-
-
-def _fail(err: Exception) -> NoReturn:
-    err_console.print(f"[red]error:[/red] {err}")
-    raise typer.Exit(code=2)
-
-
-def _print_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2) + "\n")
 
 
 @app.command("make")
@@ -66,7 +51,7 @@ def make(
             result = make_shard(robot, spec.cfg, seed, n, progress=lambda k: bar.advance(job, k))
         write_shard(result, out)
     except (TaskError, KeyError, ValueError) as err:
-        _fail(err)
+        fail(err)
     console.print(f"wrote {n} episodes to {out} (content sha256 {result.content_sha256})")
 
 
@@ -79,7 +64,7 @@ def show(
     try:
         s = read_shard(shard_dir)
     except TaskError as err:
-        _fail(err)
+        fail(err)
     info: dict[str, Any] = {
         "robot": s.robot,
         "kind": s.kind,
@@ -93,7 +78,7 @@ def show(
         },
     }
     if as_json:
-        _print_json(info)
+        print_json(info)
         return
     console.print(
         f"{s.kind} shard for {s.robot}: {s.count} episodes, seed {s.seed}, "
@@ -114,5 +99,41 @@ def check(
     try:
         task = load_task_file(task_file)
     except TaskError as err:
-        _fail(err)
+        fail(err)
     console.print(f"ok: {task!r}")
+
+
+@app.command("stats")
+def stats(
+    shard_dir: Annotated[Path, typer.Argument(help="A folder written by `ambit tasks make`.")],
+    as_json: JsonFlag = False,
+    limit: Annotated[int | None, typer.Option(help="Only the first N episodes.")] = None,
+    workers: Annotated[int | None, typer.Option(help="Processes (default: all cores).")] = None,
+) -> None:
+    """Frozen-body counterfactual and kinematic B1 over the shard: ``frozen_exceed_strict_frac``,
+    ``t_sat_median_s``, ``b1_kinematic_mild_frac`` (overall and per family)."""
+    from ambit_lab.control.task_stats import shard_episode_stats, summarize
+
+    try:
+        shard = read_shard(shard_dir)
+    except (TaskError, OSError) as err:
+        fail(err)
+    rows = shard_episode_stats(shard, workers=workers, limit=limit, progress=not as_json)
+    summary = {"shard": str(shard_dir), "robot": shard.robot, "seed": shard.seed, **summarize(rows)}
+    if as_json:
+        print_json(summary)
+        return
+    table = Table("family", "episodes", "frozen > strict", "b1 kinematic mild", "b1 strict")
+    for fam, f in summary["per_family"].items():
+        table.add_row(
+            fam,
+            str(f["count"]),
+            f"{f['frozen_exceed_strict_frac']:.2f}",
+            f"{f['b1_kinematic_mild_frac']:.2f}",
+            f"{f['b1_kinematic_strict_frac']:.2f}",
+        )
+    console.print(table)
+    console.print(
+        f"all: frozen > strict {summary['frozen_exceed_strict_frac']:.3f}, t_sat median "
+        f"{summary['t_sat_median_s']} s, b1 kinematic mild {summary['b1_kinematic_mild_frac']:.3f}"
+    )

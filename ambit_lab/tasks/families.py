@@ -6,10 +6,12 @@ Offsets are relative to the initial hand poses, world axes: x forward, y left, z
 :mod:`ambit_lab.tasks.trajectory`). Angles in the configs are in degrees, times in seconds or in
 fractions of the duration T. Each trajectory ends at its last waypoint and holds it until T.
 
-The ranges are placeholders, to be tuned against the robots (the same ranges serve the R1 and
-the G1). The target, from the paper: with pelvis and waist frozen the arms alone exceed the strict
-tolerance (2 cm, 10 deg) on almost every episode (99%), while whole-body recruitment still tracks
-a good share of them (48%). They are config values, never literals in the builders.
+The ranges were tuned on the R1 (the same ranges serve the G1) against the paper's target: with
+pelvis and waist frozen the arms alone exceed the strict tolerance (2 cm, 10 deg) on almost every
+episode (paper: 99%), while whole-body recruitment still tracks a good share of them. On 100
+episodes (seed 1, `ambit tasks stats`): frozen > strict 1.00, median t_sat 0.77 s (paper 0.71),
+kinematic B1 within the mild tolerance 0.64 (forward 0.60, low 0.70, lateral 0.75, traversal
+0.35, transport 0.80). They are config values, never literals in the builders.
 """
 
 from __future__ import annotations
@@ -40,9 +42,9 @@ Params = dict[str, Any]  # JSON scalars
 class ForwardReachRanges:
     """Forward reach-and-hold: both hands reach forward, a little up or down, then hold."""
 
-    forward_m: Range = (0.15, 0.40)  # mean forward offset of the hands [m]
+    forward_m: Range = (0.08, 0.25)  # mean forward offset of the hands [m]
     forward_asym_m: Range = (-0.05, 0.05)  # left minus right forward offset [m]
-    vertical_m: Range = (-0.10, 0.10)  # common vertical offset [m]
+    vertical_m: Range = (-0.08, 0.08)  # common vertical offset [m]
     outward_m: Range = (-0.05, 0.05)  # per hand, away from the body's midline [m]
     rot_deg: Range = (0.0, 15.0)  # hand rotation, random axis, mirrored for the right hand [deg]
     reach_frac: Range = (0.4, 0.7)  # arrival time / T
@@ -52,11 +54,11 @@ class ForwardReachRanges:
 class LowReachRanges:
     """Low targets below pelvis height: both hands go down (and a little forward), then hold."""
 
-    drop_m: Range = (0.15, 0.35)  # mean drop below the initial hand height [m]
+    drop_m: Range = (0.08, 0.22)  # mean drop below the initial hand height [m]
     drop_asym_m: Range = (-0.05, 0.05)  # left minus right drop [m]
-    forward_m: Range = (0.0, 0.25)  # common forward offset [m]
+    forward_m: Range = (0.0, 0.15)  # common forward offset [m]
     outward_m: Range = (-0.05, 0.10)  # per hand, away from the midline [m]
-    pitch_down_deg: Range = (0.0, 30.0)  # hands pitch down about the world y axis [deg]
+    pitch_down_deg: Range = (0.0, 25.0)  # hands pitch down about the world y axis [deg]
     reach_frac: Range = (0.4, 0.7)  # arrival time / T
 
 
@@ -68,10 +70,10 @@ class LateralAsymRanges:
     same side by different amounts. The vertical offsets always have opposite signs.
     """
 
-    lateral_m: Range = (0.10, 0.35)  # per-hand sideways offset [m]
-    vertical_m: Range = (0.0, 0.20)  # per-hand vertical offset magnitude [m]
-    forward_m: Range = (0.0, 0.15)  # per-hand forward offset [m]
-    rot_deg: Range = (0.0, 40.0)  # per-hand rotation about a random axis [deg]
+    lateral_m: Range = (0.06, 0.26)  # per-hand sideways offset [m]
+    vertical_m: Range = (0.0, 0.14)  # per-hand vertical offset magnitude [m]
+    forward_m: Range = (0.0, 0.10)  # per-hand forward offset [m]
+    rot_deg: Range = (0.0, 30.0)  # per-hand rotation about a random axis [deg]
     shift_prob: float = 0.5  # probability of a "shift" episode [-]
     reach_frac: Range = (0.4, 0.7)  # arrival time / T
 
@@ -83,11 +85,11 @@ class TraversalRanges:
     easy_forward_m: Range = (0.03, 0.10)  # easy waypoint, forward offset of both hands [m]
     easy_frac: Range = (0.2, 0.35)  # arrival at the easy waypoint / T
     easy_hold_s: Range = (0.2, 0.6)  # hold there [s]
-    sweep_m: Range = (0.30, 0.50)  # horizontal distance easy -> hard [m]
+    sweep_m: Range = (0.08, 0.18)  # horizontal distance easy -> hard [m]
     sweep_azimuth_deg: Range = (-60.0, 60.0)  # sweep direction from forward, + to the left [deg]
-    vertical_m: Range = (-0.25, 0.15)  # vertical offset of the hard waypoint [m]
+    vertical_m: Range = (-0.12, 0.08)  # vertical offset of the hard waypoint [m]
     asym_m: Range = (-0.05, 0.05)  # left minus right sweep distance [m]
-    rot_deg: Range = (0.0, 30.0)  # hand rotation at the hard waypoint, mirrored [deg]
+    rot_deg: Range = (0.0, 20.0)  # hand rotation at the hard waypoint, mirrored [deg]
     hard_frac: Range = (0.7, 0.9)  # arrival at the hard waypoint / T
 
 
@@ -101,9 +103,9 @@ class TransportArcRanges:
     actual initial hand positions, so it only matters for :meth:`Task.sample`.
     """
 
-    arc_deg: Range = (20.0, 60.0)  # rotation about the vertical axis, random sign [deg]
+    arc_deg: Range = (15.0, 45.0)  # rotation about the vertical axis, random sign [deg]
     pivot_forward_m: Range = (-0.20, 0.20)  # pivot ahead of the hands' midpoint [m]
-    lift_m: Range = (0.0, 0.15)  # vertical displacement of the box [m]
+    lift_m: Range = (0.0, 0.12)  # vertical displacement of the box [m]
     end_frac: Range = (0.6, 0.9)  # end of the arc / T
     hand_sep_y_m: float = 0.30  # nominal left-right hand distance [m]
 

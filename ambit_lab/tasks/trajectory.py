@@ -24,6 +24,7 @@ pivots on the actual initial hand positions so that the hands' relative pose is 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -163,6 +164,13 @@ class HandTrajectory:
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"HandTrajectory is immutable; cannot set {name!r}")
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickle support: rebuilt through the validating constructor."""
+        return (
+            _hand_from_state,
+            (self.t_s, self.p_rel_m, self.quat_rel_wxyz, self.hold_s, self.pivot_m),
+        )
 
     @classmethod
     def from_waypoints(
@@ -315,6 +323,12 @@ class Task:
                 raise TaskValidationError(f"params.{key}", f"not a JSON scalar: {value!r}")
         object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
 
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        """Pickle support (process pools, Ray): ``params`` is a read-only mapping proxy."""
+        state = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        state["params"] = dict(self.params)
+        return (_task_from_state, (state,))
+
     def sample(self, t_s: ArrayLike) -> TaskSample:
         """Both hands' relative poses at times ``t_s`` (N,) [s], with the stored pivots."""
         return TaskSample(left=self.left.sample(t_s), right=self.right.sample(t_s))
@@ -365,3 +379,15 @@ class Task:
             f"task_id={self.task_id!r}, rigid={self.rigid}, left={self.left!r}, "
             f"right={self.right!r})"
         )
+
+
+def _task_from_state(state: dict[str, Any]) -> Task:
+    return Task(**state)
+
+
+def _hand_from_state(
+    t_s: Any, p_rel_m: Any, quat_rel_wxyz: Any, hold_s: Any, pivot_m: Any
+) -> HandTrajectory:
+    return HandTrajectory(
+        t_s=t_s, p_rel_m=p_rel_m, quat_rel_wxyz=quat_rel_wxyz, hold_s=hold_s, pivot_m=pivot_m
+    )

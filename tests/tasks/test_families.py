@@ -77,13 +77,15 @@ def test_forward_reach_distance_follows_config() -> None:
 
 
 def test_low_reach_goes_down() -> None:
-    """Low targets end 0.15-0.35 m (mean of the hands) below the initial hand height."""
+    """Low targets end within the configured drop range (mean of the hands) below the initial
+    hand height."""
     rng = np.random.default_rng(3)
     for _ in range(20):
         task = sample_task(CFG, "low_reach", rng)
         s = task.sample([task.duration_s])
         drop = -0.5 * (s.left.p_m[0, 2] + s.right.p_m[0, 2])
-        assert 0.15 - 1e-12 <= drop <= 0.35 + 1e-12
+        lo, hi = CFG.low_reach.drop_m
+        assert lo - 1e-12 <= drop <= hi + 1e-12
 
 
 @pytest.mark.parametrize("hand_sep_m", [0.30, 0.22, 0.41])
@@ -103,7 +105,8 @@ def test_transport_arc_keeps_relative_pose(hand_sep_m: float) -> None:
         R_end = T_l[-1, :3, :3] @ T_l0[:3, :3].T
         yaw = np.degrees(np.arctan2(R_end[1, 0], R_end[0, 0]))
         assert yaw == pytest.approx(task.params["arc_deg"])
-        assert 20.0 <= abs(yaw) <= 60.0
+        lo, hi = CFG.transport_arc.arc_deg
+        assert lo <= abs(yaw) <= hi
 
 
 def test_transport_arc_sample_is_rigid_at_nominal_separation() -> None:

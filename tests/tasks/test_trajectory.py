@@ -132,3 +132,22 @@ def test_near_unit_quaternion_is_normalised() -> None:
         [Waypoint(t_s=0.0), Waypoint(t_s=1.0, quat_rel_wxyz=(1.0005, 0.0, 0.0, 0.0))]
     )
     np.testing.assert_allclose(np.linalg.norm(hand.quat_rel_wxyz, axis=1), 1.0, atol=1e-15)
+
+
+def test_tasks_pickle_round_trip() -> None:
+    """Tasks survive pickling (process pools and Ray ship them to workers) unchanged."""
+    import pickle
+
+    from ambit_lab.tasks import FAMILY_NAMES, TaskSuiteCfg, sample_task
+
+    rng = np.random.default_rng(7)
+    for family in FAMILY_NAMES:
+        task = sample_task(TaskSuiteCfg(), family, rng)
+        back = pickle.loads(pickle.dumps(task))
+        t = np.linspace(0.0, task.duration_s, 37)
+        assert back.family == task.family and back.rigid == task.rigid
+        assert dict(back.params) == dict(task.params)
+        np.testing.assert_array_equal(back.sample(t).left.p_m, task.sample(t).left.p_m)
+        np.testing.assert_array_equal(
+            back.sample(t).right.quat_wxyz, task.sample(t).right.quat_wxyz
+        )

@@ -1,0 +1,68 @@
+"""Benchmark of the whole-body diff-IK QP: time per 10 ms control step (build + solve +
+integrate), B1 mode, over a forward-reach task, for the R1 and the G1.
+
+Prints median and p99 per step [ms] and the split build / solve. Goal (issue 3): median below
+0.1 ms and p99 below 0.3 ms on one core. Usage: ``python benchmarks/bench_wbik.py [--json]``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import numpy as np
+
+from ambit_lab.control import WholeBodyIK, hand_references
+from ambit_lab.model import load_robot
+from ambit_lab.tasks import TaskSuiteCfg, sample_task
+
+
+def bench(name: str, repeats: int = 3) -> dict[str, float]:
+    robot = load_robot(name)
+    task = sample_task(TaskSuiteCfg(), "forward_reach", np.random.default_rng(0))
+    ik = WholeBodyIK(robot)
+    t = task.control_times_s(ik.cfg.dt_s)
+    refs = hand_references(robot, task, t, robot.q_home)
+    steps, builds, solves = [], [], []
+    for _ in range(repeats):
+        q = robot.q_home.copy()
+        ik.reset(q)
+        for k in range(len(t) - 1):
+            t0 = time.perf_counter()
+            q = ik.step(q, refs.at(k), "b1").q_next
+            steps.append(time.perf_counter() - t0)
+        q = robot.q_home.copy()
+        ik.reset(q)
+        for k in range(0, len(t) - 1, 5):
+            t0 = time.perf_counter()
+            problem, _, _ = ik.build(q, refs.at(k), "b1")
+            t1 = time.perf_counter()
+            ik.solve(problem)
+            builds.append(t1 - t0)
+            solves.append(time.perf_counter() - t1)
+    ms = np.array(steps) * 1e3
+    return {
+        "step_ms_p50": float(np.median(ms)),
+        "step_ms_p99": float(np.percentile(ms, 99)),
+        "build_ms_p50": float(np.median(builds) * 1e3),
+        "solve_ms_p50": float(np.median(solves) * 1e3),
+        "steps": len(steps),
+    }
+
+
+def main() -> None:
+    results = {name: bench(name) for name in ("r1", "g1")}
+    if "--json" in sys.argv:
+        print(json.dumps(results, indent=2))
+        return
+    for name, r in results.items():
+        print(
+            f"{name}: step median {r['step_ms_p50']:.3f} ms, p99 {r['step_ms_p99']:.3f} ms "
+            f"(build {r['build_ms_p50']:.3f} ms, DAQP solve {r['solve_ms_p50']:.3f} ms; "
+            f"{r['steps']} steps)"
+        )
+
+
+if __name__ == "__main__":
+    main()
