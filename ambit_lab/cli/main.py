@@ -15,6 +15,7 @@ app = typer.Typer(
 app.add_typer(robots.app, name="robots")
 app.add_typer(tasks.app, name="tasks")
 app.command("track")(control.track_cmd)
+app.command("rollout")(control.rollout_cmd)
 
 
 if __name__ == "__main__":

@@ -53,5 +53,8 @@ class WbikCfg:
     # pelvis workspace fence, relative to the pelvis's initial position, world axes [m]
     fence_lo_m: tuple[float, float, float] = (-0.15, -0.12, -0.25)
     fence_hi_m: tuple[float, float, float] = (0.15, 0.12, 0.03)
+    # pelvis orientation fence: the rotation vector from the initial orientation (world axes:
+    # roll, pitch, yaw), |r_i| <= fence_rot_rad[i] [rad] (project choice)
+    fence_rot_rad: tuple[float, float, float] = (0.35, 0.5, 0.6)
     joint_limit_margin_rad: float = 0.0  # extra margin inside the position limits [rad]
     foot_correction_gain: float = 1.0  # share of the foot pose error removed per step [-]

@@ -129,6 +129,8 @@ class WholeBodyIK:
         self._diag_idx = np.arange(N_X)
         self._fence_lo = np.array(c.fence_lo_m)
         self._fence_hi = np.array(c.fence_hi_m)
+        self._fence_rot = np.array(c.fence_rot_rad)
+        self.R_pelvis0 = np.eye(3)
         self._legs = np.concatenate(self.leg_v)
 
     def __repr__(self) -> str:
@@ -140,6 +142,7 @@ class WholeBodyIK:
         pin.framesForwardKinematics(self.model, self.data, q0)
         self.T_world_foot0 = [self.data.oMf[f].copy() for f in self.foot_ids]
         self.p_pelvis0 = q0[:3].copy()
+        self.R_pelvis0 = pin.Quaternion(q0[3:7]).toRotationMatrix()
         self.v_pelvis_prev = np.zeros(3)
         self.home = home or self.body_state(q0)
         self.q_home_arms = self.robot.q_home[self.arm_q].copy()
@@ -247,7 +250,10 @@ class WholeBodyIK:
         room_hi = np.maximum(self.p_pelvis0 + self._fence_hi - q[:3], 0.0)
         lb[0:3] = -np.minimum(room_lo / dt, np.sqrt(2.0 * a_stop * room_lo))
         ub[0:3] = np.minimum(room_hi / dt, np.sqrt(2.0 * a_stop * room_hi))
-        lb[3:6], ub[3:6] = -cfg.w_pelvis_max_radps, cfg.w_pelvis_max_radps
+        r_dev = pin.log3(pin.Quaternion(q[3:7]).toRotationMatrix() @ self.R_pelvis0.T)
+        lb[3:6] = np.maximum(-cfg.w_pelvis_max_radps, (-self._fence_rot - r_dev) / dt)
+        ub[3:6] = np.minimum(cfg.w_pelvis_max_radps, (self._fence_rot - r_dev) / dt)
+        lb[3:6] = np.minimum(lb[3:6], ub[3:6])
         qj = q[7:]
         jlo = np.maximum(-self.v_max, (self.q_lo - qj) / dt) - s0[6:]
         jhi = np.minimum(self.v_max, (self.q_hi - qj) / dt) - s0[6:]
