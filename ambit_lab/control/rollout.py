@@ -35,7 +35,7 @@ from ambit_lab.control.track import _body_state, hand_references
 from ambit_lab.control.wbik import WholeBodyIK
 from ambit_lab.model import Robot
 from ambit_lab.model.indexing import v_pin_from_qvel
-from ambit_lab.model.support import signed_margin
+from ambit_lab.model.support import halfplanes
 from ambit_lab.tasks import Task
 
 Executor = Literal["torque", "pd"]
@@ -182,7 +182,7 @@ def rollout(
     feet0 = np.array(
         [robot.pin_data.oMf[robot.frame_id(f.body)].translation for f in robot.cfg.feet]
     )
-    hull0 = robot.support_polygon(q0)
+    A_hull, b_hull = halfplanes(robot.support_polygon(q0))
     z0 = q0[2]
 
     n = len(t)
@@ -220,7 +220,7 @@ def rollout(
         rec["foot_disp_m"][k] = np.linalg.norm(feet - feet0, axis=1)
         com = robot.p_world_com(q)
         rec["p_world_com_m"][k] = com
-        rec["com_margin_m"][k] = signed_margin(com[:2], hull0)
+        rec["com_margin_m"][k] = float(np.min(b_hull - A_hull @ com[:2]))
         f_feet, n_self, non_foot_floor = contacts.scan(data)
         rec["f_feet_n"][k], rec["self_collisions"][k] = f_feet, n_self
         R_err = (

@@ -52,6 +52,7 @@ class TorqueQpCfg:
     w_acc_reg: float = 1e-6
     w_force_reg: float = 1e-6
     f_max_n: float = 1000.0  # upper bound on each pyramid coefficient [N]
+    hard_feet: bool = True  # feet as equalities (else the weighted task w_foot)
     limit_horizon_s: float = 0.01  # joint limits are enforced on the state this far ahead [s]
 
 
@@ -89,6 +90,26 @@ class TorqueQP:
         self.q_lo = self.model.lowerPositionLimit[7:].copy()
         self.q_hi = self.model.upperPositionLimit[7:].copy()
         self.T_world_foot0: list[pin.SE3] = []
+        if not np.array_equal(self.joint_v, np.arange(6, self.nv)):
+            raise ValueError("TorqueQP expects the joints in pinocchio velocity order 6..nv-1")
+        self.joints = slice(6, self.nv)
+        corners = robot.cfg.sole_corner_frames
+        self.corners_of_foot = [
+            [robot.frame_id(c) for c in corners[4 * i : 4 * i + 4]] for i in range(2)
+        ]
+        self.G4 = np.tile(self.G, (1, 4))  # (3, 16)
+        c = self.cfg
+        self._diag = np.arange(self.nz)
+        self._diag_w = np.concatenate([
+            np.full(6, c.w_pelvis + c.w_acc_reg), np.full(self.nv - 6, c.w_joint + c.w_acc_reg),
+            np.full(4 * self.nc, c.w_force_reg),
+        ])
+        self._lb = np.concatenate([np.full(self.nv, -1e6), np.zeros(4 * self.nc)])
+        self._ub = np.concatenate([np.full(self.nv, 1e6), np.full(4 * self.nc, c.f_max_n)])
+        self._sense = np.zeros(self.nz + 30, dtype=np.int32)
+        self._sense[self.nz : self.nz + 6] = 5
+        self._active: np.ndarray | None = None
+        self._tril = np.tril_indices(self.nv, -1)
 
     def __repr__(self) -> str:
         return f"TorqueQP(robot={self.robot.name!r}, mu={self.cfg.mu})"
@@ -97,6 +118,7 @@ class TorqueQP:
         """Anchor the feet at their poses in ``q0``."""
         pin.framesForwardKinematics(self.model, self.data, q0)
         self.T_world_foot0 = [self.data.oMf[f].copy() for f in self.foot_ids]
+        self._active = None
 
     def solve(
         self,
@@ -117,59 +139,60 @@ class TorqueQP:
         pin.forwardKinematics(model, data, q, v, np.zeros(nv))
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = pin.crba(model, data, q)  # upper triangle filled
+        M[self._tril] = M.T[self._tril]  # data.M holds the upper triangle only
         h = pin.nonLinearEffects(model, data, q, v) + self.damping * v
         a_ff = np.zeros(nv) if a_ref is None else a_ref
+        nz, jv = self.nz, self.joints
 
-        # contact Jacobians (linear, world axes) mapped through the pyramid edges
-        JcT_G = np.zeros((nv, 4 * self.nc))
-        Jc = np.zeros((3 * self.nc, nv))
-        for i, fid in enumerate(self.corner_ids):
-            J = pin.getFrameJacobian(model, data, fid, LWA)[:3]
-            Jc[3 * i : 3 * i + 3] = J
-            JcT_G[:, 4 * i : 4 * i + 4] = J.T @ self.G
-
-        H = np.zeros((self.nz, self.nz))
-        g = np.zeros(self.nz)
-
-        def add(A: np.ndarray, b: np.ndarray, w: float) -> None:
-            H[:nv, :nv] += w * (A.T @ A)
-            g[:nv] -= w * (A.T @ b)
-
-        # joints: PD toward the reference
-        jv = self.joint_v
-        a_j = a_ff[jv] + cfg.kp_joint * (q_ref[7:] - q[7:]) + cfg.kd_joint * (v_ref[jv] - v[jv])
-        H[jv, jv] += cfg.w_joint
-        g[jv] -= cfg.w_joint * a_j
-        # pelvis: PD on the pose in the local frame (pinocchio's base acceleration coordinates)
-        M_b = pin.XYZQUATToSE3(q[:7])
-        M_ref = pin.XYZQUATToSE3(q_ref[:7])
-        e_b = pin.log6(M_b.actInv(M_ref)).vector
-        v_ref_b = (M_b.actInv(M_ref)).act(pin.Motion(v_ref[:6])).vector
-        a_b = a_ff[:6] + cfg.kp_pelvis * e_b + cfg.kd_pelvis * (v_ref_b - v[:6])
-        H[np.arange(6), np.arange(6)] += cfg.w_pelvis
-        g[:6] -= cfg.w_pelvis * a_b
-        # feet: stay on their initial poses (6-D, local frame)
-        for fid, T0 in zip(self.foot_ids, self.T_world_foot0, strict=True):
-            J = pin.getFrameJacobian(model, data, fid, LOCAL)
+        # contact generalised forces through the pyramid edges, per foot: the corner force
+        # f_c = G lambda_c acts at p_c, so J_c^T f_c = J_lin^T f_c + J_ang^T ((p_c - p_foot) x f_c)
+        JcT_G = np.empty((nv, 4 * self.nc))
+        foot_rows = np.zeros((12, nz))
+        foot_b = np.zeros(12)
+        H = np.zeros((nz, nz))
+        g = np.zeros(nz)
+        for i, (fid, T0) in enumerate(zip(self.foot_ids, self.T_world_foot0, strict=True)):
+            J = pin.getFrameJacobian(model, data, fid, LWA)
+            p_foot = data.oMf[fid].translation
+            r = np.array([data.oMf[c].translation for c in self.corners_of_foot[i]]) - p_foot
+            C = _cross_columns(r, self.G)  # (3, 16): r_k x g_j at column 4 k + j
+            cols = slice(16 * i, 16 * i + 16)
+            JcT_G[:, cols] = J[:3].T @ self.G4 + J[3:].T @ C
+            # foot task: stay on the initial pose (6-D, local frame)
+            Jl = pin.getFrameJacobian(model, data, fid, LOCAL)
             drift = pin.getFrameAcceleration(model, data, fid, LOCAL).vector
             vel = pin.getFrameVelocity(model, data, fid, LOCAL).vector
             e_f = pin.log6(data.oMf[fid].actInv(T0)).vector
-            add(J, cfg.kp_foot * e_f - cfg.kd_foot * vel - drift, cfg.w_foot)
-        H[np.arange(nv), np.arange(nv)] += cfg.w_acc_reg
-        H[np.arange(nv, self.nz), np.arange(nv, self.nz)] += cfg.w_force_reg
+            b = cfg.kp_foot * e_f - cfg.kd_foot * vel - drift
+            if cfg.hard_feet:
+                foot_rows[6 * i : 6 * i + 6, :nv] = Jl
+                foot_b[6 * i : 6 * i + 6] = b
+            else:
+                H[:nv, :nv] += cfg.w_foot * (Jl.T @ Jl)
+                g[:nv] -= cfg.w_foot * (Jl.T @ b)
+
+        # joints: PD toward the reference; pelvis: PD on the pose in the local frame
+        a_j = a_ff[jv] + cfg.kp_joint * (q_ref[7:] - q[7:]) + cfg.kd_joint * (v_ref[jv] - v[jv])
+        M_b = pin.XYZQUATToSE3(q[:7])
+        M_rel = M_b.actInv(pin.XYZQUATToSE3(q_ref[:7]))
+        e_b = pin.log6(M_rel).vector
+        v_ref_b = M_rel.act(pin.Motion(v_ref[:6])).vector
+        a_b = a_ff[:6] + cfg.kp_pelvis * e_b + cfg.kd_pelvis * (v_ref_b - v[:6])
+        H[self._diag, self._diag] += self._diag_w
+        g[:6] -= cfg.w_pelvis * a_b
+        g[jv] -= cfg.w_joint * a_j
 
         # rows: base equations (equalities), joint torque bounds
-        A = np.zeros((6 + 24, self.nz))
-        A[:6, :nv] = M[:6]
-        A[:6, nv:] = -JcT_G[:6]
-        A[6:, :nv] = M[jv]
-        A[6:, nv:] = -JcT_G[jv]
-        lo = np.concatenate([-h[:6], -self.tau_max - h[jv]])
-        hi = np.concatenate([-h[:6], self.tau_max - h[jv]])
-        lb = np.concatenate([np.full(nv, -1e6), np.zeros(4 * self.nc)])
-        ub = np.concatenate([np.full(nv, 1e6), np.full(4 * self.nc, cfg.f_max_n)])
+        A = np.empty((30, nz))
+        A[:, :nv] = M
+        A[:, nv:] = -JcT_G
+        lo = np.empty(30)
+        hi = np.empty(30)
+        lo[:6] = hi[:6] = -h[:6]
+        lo[6:] = -self.tau_max - h[jv]
+        hi[6:] = self.tau_max - h[jv]
+        lb, ub = self._lb.copy(), self._ub.copy()
         # joint position limits at the acceleration level over one control period
         T = cfg.limit_horizon_s
         qj, vj = q[7:], v[jv]
@@ -177,15 +200,31 @@ class TorqueQP:
         a_lo = 2.0 * (self.q_lo - qj - vj * T) / T**2
         lb[jv] = np.minimum(a_lo, a_hi)
         ub[jv] = a_hi
-        sense = np.zeros(self.nz + len(lo), dtype=np.int32)
-        sense[self.nz : self.nz + 6] = 5
-        z, _, status, _ = daqp.solve(
-            H, g, A, np.concatenate([ub, hi]), np.concatenate([lb, lo]), sense
-        )
+        sense = self._sense.copy()
+        if cfg.hard_feet:
+            A = np.vstack([A, foot_rows])
+            lo = np.concatenate([lo, foot_b])
+            hi = np.concatenate([hi, foot_b])
+            sense = np.concatenate([sense, np.full(12, 5, dtype=np.int32)])
+        if self._active is not None:  # warm start from the previous active set
+            sense[self._active] |= 1
+        z, _, status, info = daqp.solve(H, g, A, np.concatenate([ub, hi]),
+                                        np.concatenate([lb, lo]), sense)
         z = np.asarray(z)
         if status < 1:
+            self._active = None
             return TorqueCommand(np.zeros(24), np.zeros(nv), np.zeros((self.nc, 3)), int(status))
+        lam_dual = np.asarray(info["lam"])
+        self._active = np.flatnonzero((lam_dual != 0.0) & (sense != 5) & (sense != 6))
         a, lam = z[:nv], z[nv:]
         tau = M[jv] @ a + h[jv] - JcT_G[jv] @ lam
         f = (self.G @ lam.reshape(self.nc, 4).T).T
         return TorqueCommand(np.clip(tau, -self.tau_max, self.tau_max), a, f, int(status))
+
+
+def _cross_columns(r: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Cross products ``r_k x g_j`` (3, K * J) of K points (K, 3) with J vectors (3, J), column
+    ``J k + j`` (written out: ``np.cross`` costs ~50 us of overhead at this size)."""
+    rx, ry, rz = (r[:, i, None] for i in range(3))  # (K, 1)
+    gx, gy, gz = G
+    return np.stack([ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx]).reshape(3, -1)

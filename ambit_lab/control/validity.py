@@ -72,7 +72,7 @@ def criteria_common(record: RolloutRecord, robot: Robot) -> list[Criterion]:
     hi = robot.pin_model.upperPositionLimit[7:] + LIMIT_TOL
     vmax = robot.pin_model.velocityLimit[6:] + LIMIT_TOL
     qj, vj = record.q[:, 7:], record.v[:, 6:]
-    sat_steps: np.ndarray = np.asarray(record.tau_saturated, dtype=bool).any(axis=1)
+    sat_steps = np.asarray(np.asarray(record.tau_saturated, dtype=bool).any(axis=1))
     n = max(sat_steps.shape[0], 1)
     sat_share = float(sat_steps.sum()) / n
     cum_share = np.cumsum(sat_steps) / n  # share of the episode's steps saturated so far
