@@ -109,6 +109,9 @@ def stats(
     as_json: JsonFlag = False,
     limit: Annotated[int | None, typer.Option(help="Only the first N episodes.")] = None,
     workers: Annotated[int | None, typer.Option(help="Processes (default: all cores).")] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Also write the figures, with provenance, as JSON.")
+    ] = None,
 ) -> None:
     """Frozen-body counterfactual and kinematic B1 over the shard: ``frozen_exceed_strict_frac``,
     ``t_sat_median_s``, ``b1_kinematic_mild_frac`` (overall and per family)."""
@@ -120,6 +123,14 @@ def stats(
         fail(err)
     rows = shard_episode_stats(shard, workers=workers, limit=limit, progress=not as_json)
     summary = {"shard": str(shard_dir), "robot": shard.robot, "seed": shard.seed, **summarize(rows)}
+    if out is not None:
+        import json
+
+        from ambit_lab.provenance import provenance
+
+        record = {**summary, "provenance": provenance(shard_content_sha256=shard.content_sha256)}
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(record, indent=2) + "\n")
     if as_json:
         print_json(summary)
         return

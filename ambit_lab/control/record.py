@@ -37,6 +37,8 @@ class RolloutRecord:
         self_collisions: (N,) robot-robot contacts.
         fell: (N,) the fall detector fired at or before this step.
         qp_status: (N,) torque-QP status (1 solved; PD executor: 1).
+        wbik_step_s: (N,) wall time of the diff-IK step [s] (0 at the last step).
+        exec_step_s: (N,) wall time of the executor's control computation [s].
         meta: robot, task id, mode, executor, configs, strategy, timings (JSON-ready dict).
     """
 
@@ -57,6 +59,8 @@ class RolloutRecord:
     self_collisions: np.ndarray
     fell: np.ndarray
     qp_status: np.ndarray
+    wbik_step_s: np.ndarray
+    exec_step_s: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __len__(self) -> int:

@@ -203,6 +203,8 @@ def rollout(
         "self_collisions": np.zeros(n, dtype=int),
         "fell": np.zeros(n, dtype=bool),
         "qp_status": np.ones(n, dtype=int),
+        "wbik_step_s": np.zeros(n),
+        "exec_step_s": np.zeros(n),
     }
     q_ref, v_ref = q0.copy(), np.zeros(robot.nv)
     ctrl_log = np.zeros((n, model.nu))
@@ -237,14 +239,18 @@ def rollout(
             break
 
         # reference: one diff-IK step on the reference state
+        t_ik = time.perf_counter()
         if mode in ("hard", "arms_only"):
             nxt = _body_state(body, k + 1) if body is not None else frozen
             res = ik.step(q_ref, hands.at(k), mode, body_next=nxt)
         else:
             res = ik.step(q_ref, hands.at(k), mode, body=_body_state(body, k) if body else None)
         q_ref_next, v_ref = res.q_next, res.v
+        t_ex = time.perf_counter()
+        rec["wbik_step_s"][k] = t_ex - t_ik
         if executor == "torque":
             cmd = tq.solve(q, v, q_ref_next, v_ref)
+            rec["exec_step_s"][k] = time.perf_counter() - t_ex
             tau = cmd.tau_nm
             rec["f_corners_n"][k], rec["qp_status"][k] = cmd.f_corners_n, cmd.status
             data.ctrl[idx.mj_actuator] = tau

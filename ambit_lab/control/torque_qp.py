@@ -100,10 +100,13 @@ class TorqueQP:
         self.G4 = np.tile(self.G, (1, 4))  # (3, 16)
         c = self.cfg
         self._diag = np.arange(self.nz)
-        self._diag_w = np.concatenate([
-            np.full(6, c.w_pelvis + c.w_acc_reg), np.full(self.nv - 6, c.w_joint + c.w_acc_reg),
-            np.full(4 * self.nc, c.w_force_reg),
-        ])
+        self._diag_w = np.concatenate(
+            [
+                np.full(6, c.w_pelvis + c.w_acc_reg),
+                np.full(self.nv - 6, c.w_joint + c.w_acc_reg),
+                np.full(4 * self.nc, c.w_force_reg),
+            ]
+        )
         self._lb = np.concatenate([np.full(self.nv, -1e6), np.zeros(4 * self.nc)])
         self._ub = np.concatenate([np.full(self.nv, 1e6), np.full(4 * self.nc, c.f_max_n)])
         self._sense = np.zeros(self.nz + 30, dtype=np.int32)
@@ -208,8 +211,9 @@ class TorqueQP:
             sense = np.concatenate([sense, np.full(12, 5, dtype=np.int32)])
         if self._active is not None:  # warm start from the previous active set
             sense[self._active] |= 1
-        z, _, status, info = daqp.solve(H, g, A, np.concatenate([ub, hi]),
-                                        np.concatenate([lb, lo]), sense)
+        z, _, status, info = daqp.solve(
+            H, g, A, np.concatenate([ub, hi]), np.concatenate([lb, lo]), sense
+        )
         z = np.asarray(z)
         if status < 1:
             self._active = None
