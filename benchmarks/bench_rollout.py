@@ -62,7 +62,8 @@ def main() -> None:
             f"physics {r['bare_physics_s_median']:.3f} s, ratio {r['ratio_to_bare_physics']:.1f}x; "
             f"per 4.5 s {r['rollout_s_per_4p5s_median']:.3f} s; wbik {r['wbik_step_ms_p50']:.3f}"
             f"/{r['wbik_step_ms_p99']:.3f} ms, torque QP {r['torque_step_ms_p50']:.3f}/"
-            f"{r['torque_step_ms_p99']:.3f} ms (p50/p99); both p99 {r['both_qps_step_ms_p99']:.3f} ms"
+            f"{r['torque_step_ms_p99']:.3f} ms (p50/p99); "
+            f"both p99 {r['both_qps_step_ms_p99']:.3f} ms"
         )
 
 
