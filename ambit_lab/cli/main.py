@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ambit_lab.cli import control, robots, tasks
+from ambit_lab.cli import control, hardware, oracle, robots, tasks
 
 app = typer.Typer(
     name="ambit",
@@ -14,6 +14,8 @@ app = typer.Typer(
 )
 app.add_typer(robots.app, name="robots")
 app.add_typer(tasks.app, name="tasks")
+app.add_typer(oracle.app, name="oracle")
+app.add_typer(hardware.app, name="hw")
 app.command("track")(control.track_cmd)
 app.command("rollout")(control.rollout_cmd)
 

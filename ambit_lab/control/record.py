@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 RECORD_SCHEMA = 1
+SLIP_M = 0.02  # foot displacement that counts as slip [m]
 
 
 @dataclass(kw_only=True)

@@ -28,10 +28,11 @@ import pinocchio as pin
 
 from ambit_lab.control.config import Mode, WbikCfg
 from ambit_lab.control.model_changes import ModelChange, executed_model
-from ambit_lab.control.record import RolloutRecord
+from ambit_lab.control.record import SLIP_M, RolloutRecord
 from ambit_lab.control.strategy import Strategy
+from ambit_lab.control.tolerance import Tolerance
 from ambit_lab.control.torque_qp import TorqueQP, TorqueQpCfg
-from ambit_lab.control.track import _body_state, hand_references
+from ambit_lab.control.track import HandReferences, _body_state, hand_references
 from ambit_lab.control.wbik import WholeBodyIK
 from ambit_lab.model import Robot
 from ambit_lab.model.indexing import v_pin_from_qvel
@@ -130,6 +131,8 @@ def rollout(
     cfg: RolloutCfg | None = None,
     push: Push | None = None,
     measure_bare_physics: bool = True,
+    stop_on_failure: Tolerance | None = None,
+    hands: HandReferences | None = None,
 ) -> RolloutRecord:
     """Execute a task in full dynamics.
 
@@ -143,6 +146,11 @@ def rollout(
         cfg: rollout configuration.
         push: an external force on the pelvis (tests of the fall detector).
         measure_bare_physics: also time bare ``mj_step`` for the same steps (replayed torques).
+        stop_on_failure: stop at the first step where the rollout can no longer be valid at
+            this tolerance (hands outside it, a fall, slip, the CoM outside the support
+            polygon); the record then ends there and ``meta["stopped_early"]`` is True. The
+            oracle uses the loose tolerance: the labels at every tolerance are unchanged.
+        hands: precomputed hand references on the task's control grid from the home pose.
 
     Returns:
         The rollout record (stops early ``stop_after_fall_s`` after a fall).
@@ -172,7 +180,8 @@ def rollout(
     tq = TorqueQP(robot, cfg.torque)
     tq.reset(q0)
     t = task.control_times_s(dt)
-    hands = hand_references(robot, task, t, q0)
+    if hands is None:
+        hands = hand_references(robot, task, t, q0)
     body = strategy.sample(np.append(t, t[-1] + dt)) if strategy is not None else None
     frozen = ik.body_state(q0)
     tau_max = tq.tau_max
@@ -210,6 +219,7 @@ def rollout(
     ctrl_log = np.zeros((n, model.nu))
     fall_step: int | None = None
     last = n - 1
+    stopped_early = False
     for k in range(n):
         q = robot.q_from_qpos(data.qpos)
         v = v_pin_from_qvel(idx, data.qpos, data.qvel)
@@ -236,6 +246,14 @@ def rollout(
         rec["fell"][k] = fall_step is not None
         if k == n - 1 or (fall_step is not None and (k - fall_step) * dt >= cfg.stop_after_fall_s):
             last = k
+            break
+        if stop_on_failure is not None and (
+            fall_step is not None
+            or not stop_on_failure.within(rec["err_pos_m"][k], rec["err_rot_rad"][k])
+            or rec["foot_disp_m"][k].max() >= SLIP_M
+            or rec["com_margin_m"][k] < 0.0
+        ):
+            last, stopped_early = k, True
             break
 
         # reference: one diff-IK step on the reference state
@@ -286,6 +304,7 @@ def rollout(
         "wall_time_s": wall,
         "bare_physics_s": bare,
         "fall_time_s": float(t[fall_step]) if fall_step is not None else None,
+        "stopped_early": stopped_early,
     }
     return RolloutRecord(t_s=t[:m], **{k2: a[:m] for k2, a in rec.items()}, meta=meta)
 

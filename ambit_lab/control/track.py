@@ -143,6 +143,8 @@ def track(
     strategy: Strategy | None = None,
     cfg: WbikCfg | None = None,
     q0: np.ndarray | None = None,
+    home: BodyState | None = None,
+    hands: HandReferences | None = None,
 ) -> KinematicRun:
     """Track a task kinematically with the diff-IK QP.
 
@@ -154,13 +156,17 @@ def track(
         strategy: the body plan (soft, hard; optional for arms_only).
         cfg: QP configuration.
         q0: initial configuration (default: home).
+        home: the posture reference of the body (default: the home posture).
+        hands: precomputed hand references on the task's control grid (reused across runs of
+            the same task and initial configuration).
     """
     ik = WholeBodyIK(robot, cfg)
     dt = ik.cfg.dt_s
     q = (robot.q_home if q0 is None else q0).copy()
-    ik.reset(q, home=ik.body_state(robot.q_home))
+    ik.reset(q, home=home or ik.body_state(robot.q_home))
     t = task.control_times_s(dt)
-    hands = hand_references(robot, task, t, q)
+    if hands is None:
+        hands = hand_references(robot, task, t, q)
     body: BodyRef | None = None
     if strategy is not None:
         body = strategy.sample(np.append(t, t[-1] + dt))

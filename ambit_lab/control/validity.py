@@ -14,12 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from ambit_lab.control.record import RolloutRecord
+from ambit_lab.control.record import SLIP_M, RolloutRecord
 from ambit_lab.control.recruitment import anticipation_margin_s, recruitment_onset_s
 from ambit_lab.control.tolerance import TOLERANCES, Tolerance
 from ambit_lab.model import Robot
 
-SLIP_M = 0.02  # foot displacement that counts as slip [m]
 TORQUE_SATURATION_MAX_FRAC = 0.05  # share of steps allowed with a saturated torque [-]
 LIMIT_TOL = 1e-3  # slack on joint position [rad] and velocity [rad/s] limits
 

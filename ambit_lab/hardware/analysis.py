@@ -9,8 +9,9 @@ the plan is the file's joint trajectory interpolated at the log's times.
 - Hand error: forward kinematics of the encoders against forward kinematics of the plan, both
   with the feet as the fixed frame; position (both hands pooled: mean, p95, max) and rotation.
 - Joint error ``|q_plan - q|`` over all 24 joints (median, max) and over the 10 arm joints.
-- Correlations (Pearson, over samples) of the worse hand's error with the commanded arm joint
-  speed ``|dq_arm|`` and with the arm's gravity load ``sum |tau_g|`` over the arm joints.
+- Correlations (Pearson, over samples) of the worse hand's error, and of the mean arm-joint
+  error, with the commanded arm joint speed ``|dq_arm|`` and with the arm's gravity load
+  ``sum |tau_g|`` over the arm joints.
 - Gravity offset: a PD joint at rest holding ``tau_g`` settles at ``(tau_g - tau_ff) / kp``;
   predicted from the model (the encoders and the IMU orientation give the pose), observed as
   ``q_cmd - q``; medians of their magnitudes over the arm joints and samples, and the slope of
@@ -113,6 +114,8 @@ class HardwareAnalysis:
     arm_err_max_rad: float
     corr_err_speed: float
     corr_err_gravity: float
+    corr_joint_err_speed: float
+    corr_joint_err_gravity: float
     gravity_offset_pred_median_rad: float
     gravity_offset_obs_median_rad: float
     gravity_prediction_error: float
@@ -150,6 +153,7 @@ class HardwareAnalysis:
             "grav slope obs/pred": self.gravity_offset_slope,
             "corr(err, speed)": self.corr_err_speed,
             "corr(err, grav)": self.corr_err_gravity,
+            "corr(arm err, grav)": self.corr_joint_err_gravity,
             "ankle pitch peak [N m]": self.ankle_pitch_torque_peak_nm,
             "tilt peak [rad]": self.tilt_peak_rad,
         }
@@ -229,6 +233,7 @@ def analyze(
     arm_gravity = np.abs(g[:, arm]).sum(axis=1)
     arm_speed = np.linalg.norm(dq_plan[:, arm], axis=1)
     worse_hand = hand_err.max(axis=1)
+    arm_err = np.abs(joint_err[:, arm]).mean(axis=1)
 
     he = hand_err[traj].ravel()
     je = np.abs(joint_err[traj])
@@ -284,6 +289,8 @@ def analyze(
         arm_err_max_rad=float(je[:, arm].max()),
         corr_err_speed=_pearson(worse_hand[traj], arm_speed[traj]),
         corr_err_gravity=_pearson(worse_hand[traj], arm_gravity[traj]),
+        corr_joint_err_speed=_pearson(arm_err[traj], arm_speed[traj]),
+        corr_joint_err_gravity=_pearson(arm_err[traj], arm_gravity[traj]),
         gravity_offset_pred_median_rad=pred_med,
         gravity_offset_obs_median_rad=obs_med,
         gravity_prediction_error=pred_med / obs_med - 1.0 if obs_med > 0 else float("nan"),
@@ -301,6 +308,18 @@ def analyze(
 def results_table(analyses: list[HardwareAnalysis]) -> pd.DataFrame:
     """The Table V-like table: one row per analysed log."""
     return pd.DataFrame([a.row() for a in analyses])
+
+
+def table_markdown(table: pd.DataFrame, digits: int = 3) -> str:
+    """A results table as GitHub markdown (floats to ``digits`` significant digits)."""
+
+    def cell(v: Any) -> str:
+        return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(map(str, table.columns)) + " |"]
+    lines.append("|" + "---|" * len(table.columns))
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in table.itertuples(False)]
+    return "\n".join(lines) + "\n"
 
 
 def feedforward_effect(without: HardwareAnalysis, with_ff: HardwareAnalysis) -> dict[str, Any]:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 
 class HardwareError(Exception):
     """Base class of every error of :mod:`ambit_lab.hardware`."""
@@ -18,9 +21,9 @@ class SealError(HardwareError):
 class GateRefusedError(HardwareError):
     """A command file that failed the pre-execution gate; ``failures`` lists every reason."""
 
-    def __init__(self, message: str, failures: list) -> None:  # list[GateFailure]
+    def __init__(self, message: str, failures: Sequence[Any]) -> None:  # GateFailure items
         super().__init__(message)
-        self.failures = failures
+        self.failures = list(failures)
 
 
 class LogSchemaError(HardwareError, ValueError):

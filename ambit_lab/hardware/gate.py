@@ -7,6 +7,8 @@ reported once per (check, joint) at its worst sample, with the number of violati
 
 Checks (defaults from the paper, Sec. V-F; ``GateCfg`` holds every number):
 
+- ``gains``: the file's kp and kd at most ``max_gain_ratio`` times the robot's hardware gains
+  (a stiffer controller than the one the margins were set for is not this gate's to allow).
 - ``home``: the first sample within ``home_tol_rad`` of the home pose, per joint.
 - ``position``: inside the joint limits shrunk by 10% of each joint's range (5% at each end).
 - ``velocity``: ``|dq| <= 0.5 v_max``.
@@ -41,6 +43,7 @@ from ambit_lab.model.support import signed_margin
 
 CHECKS: tuple[str, ...] = (
     "header",
+    "gains",
     "home",
     "position",
     "velocity",
@@ -64,6 +67,7 @@ class GateCfg:
         velocity_factor: velocity limits are scaled by this [-].
         torque_factor: torque limits are scaled by this [-].
         home_tol_rad: largest distance of the first sample from home, per joint [rad].
+        max_gain_ratio: largest file gain over the config's hardware gain, kp and kd [-].
         feet_closure_tol_m: largest disagreement of the two legs on the pelvis position [m].
         contact_residual_share: largest base wrench the contacts may leave unsupplied, as a
             share of the robot's weight [-] (applied to the wrench norm in N and N m).
@@ -76,6 +80,7 @@ class GateCfg:
     velocity_factor: float = 0.5
     torque_factor: float = 0.6
     home_tol_rad: float = 0.02
+    max_gain_ratio: float = 1.0
     feet_closure_tol_m: float = 0.005
     contact_residual_share: float = 0.01
     contact: ContactCfg = field(default_factory=ContactCfg)
@@ -234,6 +239,11 @@ def gate_command(robot: Robot, cmd: CommandFile, cfg: GateCfg | None = None) -> 
     tau_max = np.array([j.tau_max_nm for j in robot.cfg.joints]) * cfg.torque_factor
     dt_s = h.control_period_s
 
+    kp_hw = np.array([j.kp for j in robot.cfg.joints])
+    kd_hw = np.array([j.kd for j in robot.cfg.joints])
+    for j, name in enumerate(names):
+        ratio = max(cmd.kp_nm_per_rad[j] / kp_hw[j], cmd.kd_nms_per_rad[j] / kd_hw[j])
+        col.add("gains", name, np.array([ratio]), cfg.max_gain_ratio, "x hardware", t[:1])
     for j, name in enumerate(names):
         col.add("home", name, np.abs(q[:1, j] - q_home[j]), cfg.home_tol_rad, "rad", t[:1])
     for j, name in enumerate(names):

@@ -97,13 +97,9 @@ def planned_joint_torques(
     mu = cfg.mu
     G = np.zeros((5 * n_c, 3 * n_c))  # friction pyramid and unilateral normal force
     for i in range(n_c):
-        G[5 * i : 5 * i + 5, 3 * i : 3 * i + 3] = [
-            [0, 0, -1],
-            [1, 0, -mu],
-            [-1, 0, -mu],
-            [0, 1, -mu],
-            [0, -1, -mu],
-        ]
+        G[5 * i : 5 * i + 5, 3 * i : 3 * i + 3] = np.array(
+            [[0, 0, -1], [1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu]], dtype=float
+        )
     h = np.zeros(5 * n_c)
     n = len(t_s)
     tau_j = np.zeros((n, len(robot.index.pin_v)))

@@ -1,0 +1,180 @@
+"""Running the oracle over a task shard: a local process pool (default) or Ray, one code path.
+
+Workers compute episodes (:func:`ambit_lab.oracle.episode.run_episode`); the parent process
+streams each finished episode to its file as it arrives, so whatever finished is on disk when
+the run stops. Resuming skips finished episodes (see :mod:`ambit_lab.oracle.dataset`).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from ambit_lab.model import Robot, load_robot
+from ambit_lab.oracle.dataset import (
+    check_resumable,
+    clean_partial,
+    done_episodes,
+    episode_seed,
+    read_episode,
+    read_manifest,
+    write_episode,
+    write_manifest,
+)
+from ambit_lab.oracle.episode import EpisodeResult, OracleCfg, run_episode
+from ambit_lab.tasks import Shard, Task
+
+Executor = Literal["local", "ray"]
+_ROBOT: dict[str, Robot] = {}
+
+
+def _robot(name: str) -> Robot:
+    if name not in _ROBOT:
+        _ROBOT[name] = load_robot(name)
+    return _ROBOT[name]
+
+
+def _work(
+    robot_name: str, episode: int, task: Task, seed: int, cfg: OracleCfg
+) -> tuple[int, EpisodeResult]:
+    return episode, run_episode(_robot(robot_name), task, seed, cfg)
+
+
+@dataclass(frozen=True)
+class RunReport:
+    """What a run did: episodes computed now, skipped (already on disk), requested, seconds."""
+
+    computed: list[int]
+    skipped: list[int]
+    requested: int
+    elapsed_s: float
+    removed_partial: int
+
+
+def _local(jobs: list[tuple[Any, ...]], workers: int) -> Iterator[tuple[int, EpisodeResult]]:
+    if workers <= 1:
+        for job in jobs:
+            yield _work(*job)
+        return
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = [pool.submit(_work, *job) for job in jobs]
+        for fut in as_completed(futures):
+            yield fut.result()
+
+
+def _ray(jobs: list[tuple[Any, ...]], address: str | None) -> Iterator[tuple[int, EpisodeResult]]:
+    try:
+        import ray
+    except ImportError as err:
+        raise RuntimeError("the ray executor needs ray: pip install -e '.[cluster]'") from err
+    started = not ray.is_initialized()
+    if started:
+        ray.init(
+            address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True
+        )
+    try:
+        remote = ray.remote(_work)
+        pending = [remote.remote(*job) for job in jobs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_oracle(
+    shard: Shard,
+    out: str | os.PathLike[str],
+    *,
+    episodes: list[int],
+    seed: int = 0,
+    cfg: OracleCfg | None = None,
+    executor: Executor = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    manifest_extra: dict[str, Any] | None = None,
+) -> RunReport:
+    """Run (or resume) the oracle on ``episodes`` of ``shard``, writing to ``out``.
+
+    Raises:
+        DatasetError: ``out`` holds a dataset of a different run.
+    """
+    cfg = cfg or OracleCfg()
+    root = Path(out)
+    t0 = time.perf_counter()
+    manifest = {
+        "robot": shard.robot,
+        "shard_sha256": shard.content_sha256,
+        "shard_kind": shard.kind,
+        "shard_seed": shard.seed,
+        "seed": seed,
+        "cfg": cfg.to_dict(),
+        **(manifest_extra or {}),
+    }
+    if (root / "manifest.json").is_file():
+        check_resumable(read_manifest(root), manifest)
+    else:
+        write_manifest(root, manifest)
+    removed = clean_partial(root) if (root / "episodes").is_dir() else []
+    done = done_episodes(root)
+    for path in done.values():  # a damaged file is reported, never silently skipped or reread
+        read_episode(path)
+    todo = [e for e in episodes if e not in done]
+    skipped = [e for e in episodes if e in done]
+    jobs = [(shard.robot, e, shard.task(e), episode_seed(seed, e), cfg) for e in todo]
+    workers = workers or os.cpu_count() or 1
+    stream = (
+        _ray(jobs, address) if executor == "ray" else _local(jobs, min(workers, max(len(jobs), 1)))
+    )
+    computed: list[int] = []
+    n_valid = n_cands = 0
+    console = Console(stderr=True)
+    if skipped and progress:
+        console.print(
+            f"resuming: {len(skipped)} of {len(episodes)} episodes already on disk, "
+            f"skipped; {len(removed)} partial files removed"
+        )
+    columns = [
+        TextColumn("oracle"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]} ep/min"),
+        TextColumn("valid {task.fields[valid]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    ]
+    with Progress(*columns, console=console, disable=not progress) as bar:
+        job = bar.add_task("oracle", total=len(jobs), rate="-", valid="-")
+        for episode, result in stream:
+            write_episode(root, episode, result)
+            computed.append(episode)
+            n_valid += int(result.valid[:, 1].sum())
+            n_cands += result.n_candidates
+            minutes = (time.perf_counter() - t0) / 60.0
+            bar.update(
+                job,
+                advance=1,
+                rate=f"{len(computed) / minutes:.1f}",
+                valid=f"{n_valid / max(n_cands, 1):.2f} (mild)",
+            )
+    return RunReport(
+        sorted(computed), skipped, len(episodes), time.perf_counter() - t0, len(removed)
+    )
