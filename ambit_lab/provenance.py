@@ -13,7 +13,8 @@ from typing import Any
 
 import ambit_lab
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[1]  # the checkout (editable install)
+RESULTS = REPO / "results"  # where the project's own runs put what they produced
 
 
 def git_revision() -> tuple[str | None, bool]:
