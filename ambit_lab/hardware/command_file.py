@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 import ambit_lab
+from ambit_lab.control.record import RolloutRecord
 from ambit_lab.hardware.exceptions import CommandFileError, SealError
 from ambit_lab.model import Robot
 
@@ -562,4 +563,32 @@ def command_file_from_kinematic_run(
         control_period_s=control_period_s,
         ramp=ramp,
         notes=notes or f"kinematic diff-IK run, mode {run.mode}",
+    )
+
+
+def command_file_from_rollout(
+    robot: Robot,
+    record: RolloutRecord,
+    *,
+    source_episode: str,
+    source_strategy: str,
+    control_period_s: float | None = None,
+    ramp: RampCfg | None = None,
+    notes: str = "",
+) -> CommandFile:
+    """A sealed command file from a full-dynamics rollout (:func:`ambit_lab.control.rollout`):
+    the executed joint trajectory (measured q and v of the simulated robot)."""
+    return build_command_file(
+        robot,
+        record.t_s,
+        record.q,
+        v=record.v,
+        source_episode=source_episode,
+        source_strategy=source_strategy,
+        source_kind="rollout",
+        control_period_s=control_period_s,
+        ramp=ramp,
+        notes=notes
+        or f"full-dynamics rollout, mode {record.meta.get('mode')}, "
+        f"executor {record.meta.get('executor')}",
     )

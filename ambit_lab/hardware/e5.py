@@ -2,8 +2,9 @@
 supported-robot simulation with and without gravity feed-forward, the analysis, the table and
 the figures. Every log here is SIMULATED.
 
-Executed strategies: kinematic diff-IK runs (``ambit_lab.control.track``) of shard episodes,
-until the full-dynamics rollouts replace them. Per episode the candidates are B1 with the
+Executed strategies: full-dynamics rollouts (``ambit_lab.control.rollout``, torque QP in MuJoCo)
+of shard episodes; only candidates valid at the mild tolerance in full dynamics and passing the
+gate are executed on the supported robot. Per episode the candidates are B1 with the
 planner's margins, B1 planned with hardware margins (CoM 5 cm, joint limits 0.2 rad inside), and
 the latter's body path scaled (hard mode, the arms solve) to give distinct strategies.
 
@@ -21,7 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from ambit_lab.control import KinematicRun, Strategy, WbikCfg, track
+from ambit_lab.control import MILD, Strategy, WbikCfg, track
+from ambit_lab.control.record import RolloutRecord
+from ambit_lab.control.rollout import RolloutCfg, rollout
+from ambit_lab.control.validity import validity
 from ambit_lab.hardware.analysis import (
     HardwareAnalysis,
     analyze,
@@ -30,7 +34,7 @@ from ambit_lab.hardware.analysis import (
     table_markdown,
 )
 from ambit_lab.hardware.command_file import (
-    command_file_from_kinematic_run,
+    command_file_from_rollout,
     git_revision,
     save_command_file,
 )
@@ -81,12 +85,17 @@ class E5Cfg:
     sim_seed: int = 0
 
 
-def _candidates(robot: Robot, task: Task, cfg: E5Cfg) -> dict[str, KinematicRun]:
+def _candidates(robot: Robot, task: Task, cfg: E5Cfg) -> dict[str, RolloutRecord]:
+    """Full-dynamics executions (torque QP in MuJoCo) of the candidate strategies."""
     hw = WbikCfg(
         com_margin_m=cfg.hw_com_margin_m, joint_limit_margin_rad=cfg.hw_joint_limit_margin_rad
     )
+    hw_roll = RolloutCfg(wbik=hw)
     base = track(robot, task, "b1", cfg=hw)
-    runs = {"b1": track(robot, task, "b1"), "b1-hw": base}
+    runs = {
+        "b1": rollout(robot, task, "b1", measure_bare_physics=False),
+        "b1-hw": rollout(robot, task, "b1", cfg=hw_roll, measure_bare_physics=False),
+    }
     T = base.T_world_pelvis
     body = Strategy.from_body_trajectory(
         base.t_s,
@@ -104,7 +113,9 @@ def _candidates(robot: Robot, task: Task, cfg: E5Cfg) -> dict[str, KinematicRun]
             body.R_world_pelvis_home,
             body.waist_home_rad,
         )
-        runs[f"hard-x{scale:g}"] = track(robot, task, "hard", strategy=scaled, cfg=hw)
+        runs[f"hard-x{scale:g}"] = rollout(
+            robot, task, "hard", strategy=scaled, cfg=hw_roll, measure_bare_physics=False
+        )
     return runs
 
 
@@ -124,19 +135,19 @@ def run_e5(out: Path, cfg: E5Cfg | None = None) -> dict[str, Any]:
         source = f"{cfg.robot}/main/seed{cfg.shard_seed}/count{cfg.shard_count}/ep{ep}"
         n_done = 0
         for name, run in _candidates(robot, task, cfg).items():
-            cmd = command_file_from_kinematic_run(
-                robot, run, source_episode=source, source_strategy=name
-            )
+            valid_mild = validity(run, robot, MILD).valid
+            cmd = command_file_from_rollout(robot, run, source_episode=source, source_strategy=name)
             stem = f"ep{ep}_{name}"
             save_command_file(cmd, out / "commands" / f"{stem}.json")
             report = gate_command(robot, cmd, gate_cfg)
             (out / "gate" / f"{stem}.json").write_text(json.dumps(report.to_dict(), indent=2))
-            selected = report.passed and n_done < n_exec
+            selected = report.passed and valid_mild and n_done < n_exec
             candidates.append(
                 {
                     "episode": ep,
                     "family": task.family,
                     "strategy": name,
+                    "rollout_valid_mild": valid_mild,
                     "sha256": cmd.sha256,
                     "gate": "pass" if report.passed else "refused",
                     "reasons": [f.message() for f in report.failures],
