@@ -15,7 +15,6 @@ import json
 
 import numpy as np
 import pinocchio as pin
-from _timing import time_calls  # benchmarks/ is on sys.path when this file runs as a script
 
 from ambit_lab.control import STRATEGY_DT_S, Strategy
 from ambit_lab.planner import (
@@ -26,6 +25,7 @@ from ambit_lab.planner import (
     WaistRange,
     body_samples,
 )
+from ambit_lab.timing import time_calls
 
 K, N = 41, 100  # strategies per fan, samples per strategy (5 s at 50 ms)
 

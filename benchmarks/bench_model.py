@@ -8,16 +8,13 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).parent))
-from _timing import time_calls
-
 from ambit_lab.model import load_robot
+from ambit_lab.timing import time_calls
 
 
 def bench(name: str, n: int = 2000) -> dict[str, dict[str, float]]:

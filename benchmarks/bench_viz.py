@@ -13,17 +13,14 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 import viser
 
-sys.path.insert(0, str(Path(__file__).parent))
-from _timing import time_calls
-
 from ambit_lab.model import Robot, load_robot
+from ambit_lab.timing import summarize_us, time_calls
 from ambit_lab.viz import ViserRobot, body_meshes, plot_meshes, robot_figure
 
 
@@ -47,13 +44,7 @@ def _time_update_moved(
         t0 = time.perf_counter()
         scene_robot.update(data)
         samples[i] = time.perf_counter() - t0
-    us = samples * 1e6
-    return {
-        "median_us": float(np.median(us)),
-        "p99_us": float(np.percentile(us, 99)),
-        "mean_us": float(np.mean(us)),
-        "n": n,
-    }
+    return summarize_us(samples)
 
 
 def bench(name: str = "r1") -> dict[str, Any]:

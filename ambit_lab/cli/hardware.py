@@ -60,12 +60,19 @@ def seal(
     joint_limit_margin_rad: Annotated[
         float | None, typer.Option("--joint-limit-margin-rad", help="Planner limit margin [rad].")
     ] = None,
+    kinematic: Annotated[
+        bool, typer.Option("--kinematic", help="Execute with the diff-IK QP only (no dynamics).")
+    ] = False,
 ) -> None:
-    """Execute a strategy kinematically (diff-IK QP) and write it as a sealed command file."""
+    """Execute a strategy in full dynamics (diff-IK QP + torque QP in MuJoCo; ``--kinematic``:
+    the diff-IK QP alone) and write the executed joint trajectory as a sealed command file."""
     from dataclasses import replace
 
-    from ambit_lab.control import Strategy, WbikCfg, track
-    from ambit_lab.hardware import command_file_from_kinematic_run, save_command_file
+    from ambit_lab.control import MILD, KinematicRun, Strategy, WbikCfg, track
+    from ambit_lab.control.record import RolloutRecord
+    from ambit_lab.control.rollout import RolloutCfg, rollout
+    from ambit_lab.control.validity import validity
+    from ambit_lab.hardware import command_file_from_run, save_command_file
     from ambit_lab.model import ModelError, load_robot
     from ambit_lab.tasks import TaskError, TaskSuiteCfg, load_task_file, make_shard
 
@@ -85,8 +92,17 @@ def seal(
             task = make_shard(robot, TaskSuiteCfg(), seed=seed, count=count).task(episode)
             source = f"{robot}/main/seed{seed}/count{count}/ep{episode}"
         plan = Strategy.load(strategy) if strategy is not None else None
-        run = track(rob, task, mode, strategy=plan, cfg=cfg)
-        cmd = command_file_from_kinematic_run(
+        if kinematic:
+            run: KinematicRun | RolloutRecord = track(rob, task, mode, strategy=plan, cfg=cfg)
+        else:
+            run = rollout(rob, task, mode, strategy=plan, cfg=RolloutCfg(wbik=cfg))
+            verdict = validity(run, rob, MILD)
+            if not verdict.valid:
+                err_console.print(
+                    f"[yellow]warning:[/yellow] the execution is not valid at the "
+                    f"mild tolerance (failed: {', '.join(verdict.failed)})"
+                )
+        cmd = command_file_from_run(
             rob, run, source_episode=source, source_strategy=strategy_name or mode
         )
         save_command_file(cmd, out)

@@ -542,9 +542,9 @@ def build_command_file(
     )
 
 
-def command_file_from_kinematic_run(
+def command_file_from_run(
     robot: Robot,
-    run: KinematicRun,
+    run: KinematicRun | RolloutRecord,
     *,
     source_episode: str,
     source_strategy: str,
@@ -552,43 +552,30 @@ def command_file_from_kinematic_run(
     ramp: RampCfg | None = None,
     notes: str = "",
 ) -> CommandFile:
-    """A sealed command file from a kinematic tracking run (:func:`ambit_lab.control.track`)."""
+    """A sealed command file from an executed strategy: a full-dynamics rollout record, or a
+    kinematic diff-IK run (its q).
+
+    From a rollout the file holds the joint reference that was executed and validated (the
+    diff-IK output ``q_ref``, ``v_ref``: smooth, what a position-controlled robot should be
+    commanded), not the simulated robot's measured state (which carries the torque loop's
+    small high-frequency motion)."""
+    kind: SourceKind
+    q = run.q
+    if isinstance(run, RolloutRecord):
+        kind, v, q = "rollout", run.v_ref, run.q_ref
+        what = f"full-dynamics rollout, mode {run.meta.get('mode')}, "
+        what += f"executor {run.meta.get('executor')}"
+    else:
+        kind, v, what = "kinematic_run", None, f"kinematic diff-IK run, mode {run.mode}"
     return build_command_file(
         robot,
         run.t_s,
-        run.q,
+        q,
+        v=v,
         source_episode=source_episode,
         source_strategy=source_strategy,
-        source_kind="kinematic_run",
+        source_kind=kind,
         control_period_s=control_period_s,
         ramp=ramp,
-        notes=notes or f"kinematic diff-IK run, mode {run.mode}",
-    )
-
-
-def command_file_from_rollout(
-    robot: Robot,
-    record: RolloutRecord,
-    *,
-    source_episode: str,
-    source_strategy: str,
-    control_period_s: float | None = None,
-    ramp: RampCfg | None = None,
-    notes: str = "",
-) -> CommandFile:
-    """A sealed command file from a full-dynamics rollout (:func:`ambit_lab.control.rollout`):
-    the executed joint trajectory (measured q and v of the simulated robot)."""
-    return build_command_file(
-        robot,
-        record.t_s,
-        record.q,
-        v=record.v,
-        source_episode=source_episode,
-        source_strategy=source_strategy,
-        source_kind="rollout",
-        control_period_s=control_period_s,
-        ramp=ramp,
-        notes=notes
-        or f"full-dynamics rollout, mode {record.meta.get('mode')}, "
-        f"executor {record.meta.get('executor')}",
+        notes=notes or what,
     )

@@ -34,7 +34,7 @@ from ambit_lab.hardware.analysis import (
     table_markdown,
 )
 from ambit_lab.hardware.command_file import (
-    command_file_from_rollout,
+    command_file_from_run,
     git_revision,
     save_command_file,
 )
@@ -136,7 +136,7 @@ def run_e5(out: Path, cfg: E5Cfg | None = None) -> dict[str, Any]:
         n_done = 0
         for name, run in _candidates(robot, task, cfg).items():
             valid_mild = validity(run, robot, MILD).valid
-            cmd = command_file_from_rollout(robot, run, source_episode=source, source_strategy=name)
+            cmd = command_file_from_run(robot, run, source_episode=source, source_strategy=name)
             stem = f"ep{ep}_{name}"
             save_command_file(cmd, out / "commands" / f"{stem}.json")
             report = gate_command(robot, cmd, gate_cfg)

@@ -1,4 +1,4 @@
-"""Timing helper shared by the benchmarks: medians and tails of repeated calls."""
+"""Timing helpers for the benchmarks: medians and tails of repeated calls."""
 
 from __future__ import annotations
 
@@ -6,6 +6,17 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+
+
+def summarize_us(samples_s: np.ndarray) -> dict[str, float]:
+    """Median / p99 / mean [us] of wall-time samples given in seconds."""
+    us = np.asarray(samples_s) * 1e6
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "mean_us": float(np.mean(us)),
+        "n": len(us),
+    }
 
 
 def time_calls(fn: Callable[[], object], n: int, warmup: int = 20) -> dict[str, float]:
@@ -17,10 +28,4 @@ def time_calls(fn: Callable[[], object], n: int, warmup: int = 20) -> dict[str, 
         t0 = time.perf_counter()
         fn()
         samples[i] = time.perf_counter() - t0
-    us = samples * 1e6
-    return {
-        "median_us": float(np.median(us)),
-        "p99_us": float(np.percentile(us, 99)),
-        "mean_us": float(np.mean(us)),
-        "n": n,
-    }
+    return summarize_us(samples)
