@@ -17,6 +17,7 @@ import numpy as np
 from ambit_lab.model import load_robot
 from ambit_lab.oracle.dataset import episode_seed
 from ambit_lab.oracle.episode import run_episode
+from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, make_shard
 
 
@@ -44,7 +45,7 @@ def main() -> None:
         "executed_control_steps_median": float(np.median(steps)),
     }
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json.dumps({**out, "provenance": provenance()}, indent=2))
         return
     print(
         f"oracle: {s:.1f} s per episode per core ({3600.0 / s:.0f} episodes/h/core), "

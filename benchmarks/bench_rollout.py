@@ -16,6 +16,7 @@ import numpy as np
 
 from ambit_lab.control.rollout import rollout
 from ambit_lab.model import load_robot
+from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, make_shard
 
 
@@ -54,7 +55,7 @@ def main() -> None:
     per_robot = {name: bench(name, args.episodes) for name in ("r1", "g1")}
     out = {**per_robot["r1"], "per_robot": per_robot}
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json.dumps({**out, "provenance": provenance()}, indent=2))
         return
     for name, r in per_robot.items():
         print(

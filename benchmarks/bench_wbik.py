@@ -15,6 +15,7 @@ import numpy as np
 
 from ambit_lab.control import WholeBodyIK, hand_references
 from ambit_lab.model import load_robot
+from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, sample_task
 
 
@@ -54,7 +55,7 @@ def bench(name: str, repeats: int = 3) -> dict[str, float]:
 def main() -> None:
     results = {name: bench(name) for name in ("r1", "g1")}
     if "--json" in sys.argv:
-        print(json.dumps(results, indent=2))
+        print(json.dumps({**results, "provenance": provenance()}, indent=2))
         return
     for name, r in results.items():
         print(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
@@ -156,6 +157,9 @@ def check(
     name: Annotated[str, typer.Argument(help="Robot name (see `ambit robots list`).")],
     as_json: JsonFlag = False,
     seed: Annotated[int, typer.Option(help="Seed of the random configurations.")] = 0,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Also write the figures, with provenance, as JSON.")
+    ] = None,
 ) -> None:
     """MuJoCo vs pinocchio consistency: FK, masses, inverse dynamics, Jacobian ranks, null space.
 
@@ -167,6 +171,13 @@ def check(
         report = consistency_report(load_robot(name), seed=seed)
     except ModelError as err:
         fail(err)
+    if out is not None:
+        import json
+
+        from ambit_lab.provenance import provenance
+
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({**report, "provenance": provenance(seed=seed)}, indent=2) + "\n")
     if as_json:
         print_json(report)
     else:
