@@ -4,7 +4,7 @@ PYTHON ?= python3
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test lint format bench workbench clean
+.PHONY: setup browser test lint format bench workbench clean
 
 setup: $(STAMP)
 
@@ -14,7 +14,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
-test: setup
+# Debian's chromium for the workbench's browser test (Playwright drives it; no browser download).
+# Installed when missing and we are root; otherwise the browser test skips and says why.
+browser:
+	@if [ ! -x /usr/bin/chromium ]; then \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium; \
+	  else echo "note: /usr/bin/chromium missing (apt-get install chromium); the browser test will skip"; fi; \
+	fi
+
+test: setup browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pytest
@@ -32,8 +40,7 @@ bench: setup
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 workbench: setup
-	$(BIN)/ambit robots info r1
-	$(BIN)/python apps/show_robot.py --robot r1
+	$(BIN)/ambit app --robot r1 --data data/r1_demo
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache

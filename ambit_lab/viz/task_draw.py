@@ -1,0 +1,143 @@
+"""The task and the ground in a viser scene: hand target splines with their initial and final
+target frames, the support polygon, and translucent ghost robots (batched meshes)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import viser
+
+from ambit_lab.model import Robot
+from ambit_lab.tasks import Task
+from ambit_lab.viz.meshes import BodyMesh, body_meshes, decimate
+
+HAND_RGB = ((30, 100, 230), (220, 40, 40))  # left, right
+GHOST_RGB = (120, 160, 230)
+
+
+def hand_target_poses(robot: Robot, task: Task, n: int = 121) -> tuple[np.ndarray, np.ndarray]:
+    """World hand targets of ``task`` from the home hands: times (n,) [s], poses (n, 2, 4, 4)
+    (uses ``robot.pin_data``: not thread-safe)."""
+    q = robot.q_home
+    T0 = [robot.T_world_frame(q, f) for f in robot.cfg.hand_frames]
+    t = np.linspace(0.0, task.duration_s, n)
+    return t, np.stack(task.targets_world(T0[0], T0[1], t), axis=1)
+
+
+def _wxyz(R: np.ndarray) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(R, dtype=float).ravel())
+    return quat
+
+
+class TaskView:
+    """The two hand target trajectories (splines) and the initial and final target frames."""
+
+    def __init__(self, api: viser.ViserServer | viser.ClientHandle, prefix: str = "/task") -> None:
+        self.api = api
+        self.prefix = prefix.rstrip("/")
+        self.nodes: list[viser.SceneNodeHandle] = []
+
+    def show(self, T_world_hand: np.ndarray) -> None:
+        """Draw targets (n, 2, 4, 4): one spline per hand, frames at the first and last pose."""
+        self.clear()
+        scene = self.api.scene
+        with self.api.atomic():
+            for h, rgb in enumerate(HAND_RGB):
+                p = T_world_hand[:, h, :3, 3]
+                self.nodes.append(
+                    scene.add_spline_catmull_rom(
+                        f"{self.prefix}/spline_{h}", p, color=rgb, thickness=0.004
+                    )
+                )
+                for end, i in (("initial", 0), ("final", -1)):
+                    self.nodes.append(
+                        scene.add_frame(
+                            f"{self.prefix}/{end}_{h}",
+                            axes_length=0.06,
+                            axes_radius=0.004,
+                            position=p[i],
+                            wxyz=_wxyz(T_world_hand[i, h, :3, :3]),
+                        )
+                    )
+
+    def clear(self) -> None:
+        for node in self.nodes:
+            node.remove()
+        self.nodes = []
+
+
+def support_polygon_segments(hull_xy: np.ndarray, z_m: float = 0.002) -> np.ndarray:
+    """The closed outline (K, 2, 3) [m] of a support polygon (K, 2), slightly above the floor."""
+    a = np.column_stack([hull_xy, np.full(len(hull_xy), z_m)])
+    return np.stack([a, np.roll(a, -1, axis=0)], axis=1)
+
+
+class GhostRobots:
+    """Translucent copies of a robot at several configurations: one batched mesh per body
+    (decimated), so the geometry is sent once per body whatever the number of ghosts."""
+
+    def __init__(
+        self,
+        api: viser.ViserServer | viser.ClientHandle,
+        model: mujoco.MjModel,
+        prefix: str = "/ghosts",
+        cell_m: float = 0.01,
+        opacity: float = 0.35,
+    ) -> None:
+        self.api = api
+        self.model = model
+        self.prefix = prefix.rstrip("/")
+        self.opacity = opacity
+        self.meshes: dict[int, BodyMesh] = {
+            b: decimate(m, cell_m) for b, m in body_meshes(model, 1).items()
+        }
+        self.nodes: list[viser.BatchedMeshHandle] = []
+        self._n = 0
+
+    def set_poses(self, datas: list[mujoco.MjData], colors: np.ndarray | None = None) -> None:
+        """One ghost per ``MjData`` (kinematics fresh); an empty list hides them all."""
+        n = len(datas)
+        if n == 0:
+            self.clear()
+            return
+        ids = np.fromiter(self.meshes, dtype=np.int64)
+        pos = np.stack([d.xpos[ids] for d in datas], axis=1)  # (B, n, 3)
+        quat = np.stack([d.xquat[ids] for d in datas], axis=1)  # (B, n, 4)
+        rgb = np.tile(GHOST_RGB, (n, 1)).astype(np.uint8) if colors is None else colors
+        with self.api.atomic():
+            if n != self._n:
+                self.clear()
+                for b, (body, m) in enumerate(self.meshes.items()):
+                    self.nodes.append(
+                        self.api.scene.add_batched_meshes_simple(
+                            f"{self.prefix}/{m.name or body}",
+                            m.vertices,
+                            m.faces,
+                            batched_wxyzs=quat[b],
+                            batched_positions=pos[b],
+                            batched_colors=rgb,
+                            opacity=self.opacity,
+                            cast_shadow=False,
+                        )
+                    )
+                self._n = n
+            else:
+                for b, node in enumerate(self.nodes):
+                    node.batched_positions = pos[b]
+                    node.batched_wxyzs = quat[b]
+                    node.batched_colors = rgb
+
+    def clear(self) -> None:
+        for node in self.nodes:
+            node.remove()
+        self.nodes = []
+        self._n = 0
+
+
+__all__ = [
+    "GhostRobots",
+    "TaskView",
+    "hand_target_poses",
+    "support_polygon_segments",
+]

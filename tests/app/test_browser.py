@@ -1,0 +1,125 @@
+"""The workbench in headless Chromium (Debian's /usr/bin/chromium through Playwright): the page
+loads and the robot renders; choosing an episode shows its counts; a keep-out box added in the
+GUI drops the surviving count to what the library computes; Play advances the time; a second
+tab keeps its own state. Screenshots go to results/app/."""
+
+from __future__ import annotations
+
+import io
+import re
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ambit_lab.planner import ConstraintSet
+from ambit_lab.viz.fan import default_keep_out_box, tolerance_index
+
+CHROMIUM = Path("/usr/bin/chromium")
+SHOTS = Path(__file__).resolve().parents[2] / "results" / "app"
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+EPISODE = 18  # traversal: 35 of 41 candidates valid at mild
+
+
+def _scene_pixel_std(png: bytes) -> float:
+    """Grey-level standard deviation of the 3D view (the left 60% of the page, clear of the
+    GUI panel): about 0 for a blank canvas."""
+    from PIL import Image
+
+    grey = np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float)
+    return float(grey[:, : int(0.6 * grey.shape[1])].std())
+
+
+def _wait_text(page: Any, pattern: str, timeout_s: float = 30.0) -> re.Match[str]:
+    """Wait until the page's text matches ``pattern``; the match."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        m = re.search(pattern, page.inner_text("body"))
+        if m is not None:
+            return m
+        if time.monotonic() > deadline:
+            raise AssertionError(f"no {pattern!r} on the page")
+        time.sleep(0.1)
+
+
+def _time_shown(page: Any) -> float:
+    """The playback time [s] in the read-only time display ``t = 1.23 s / 4.00 s`` (found by its
+    value: viser gives a text input an id its label does not point to)."""
+    values = page.eval_on_selector_all("input[disabled]", "els => els.map(e => e.value)")
+    shown = [m for v in values if (m := re.match(r"t = (\d+\.\d+) s / ", v))]
+    assert len(shown) == 1, values
+    return float(shown[0].group(1))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not CHROMIUM.exists(), reason="needs Debian's chromium: apt-get install chromium"
+)
+def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
+    """Load, render, choose an episode, add a keep-out box, play; a second tab is independent."""
+    playwright = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    url = f"http://127.0.0.1:{workbench.server.get_port()}"
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        try:
+            ctx = browser.new_context(viewport={"width": 1200, "height": 760})
+            page = ctx.new_page()
+            page.goto(url)
+            page.wait_for_selector("canvas", timeout=60_000)
+            _wait_text(page, r"survive: \d+", 60.0)
+            time.sleep(2.0)  # meshes uploaded and drawn
+            png = page.screenshot(path=str(SHOTS / "01_loaded.png"))
+            assert _scene_pixel_std(png) > 5.0, "blank 3D view"
+
+            # choose an episode in the dropdown
+            session = next(iter(workbench.sessions.values()))
+            label = workbench.data.episode_label(EPISODE)
+            page.get_by_role("combobox", name="episode", exact=True).click()
+            page.get_by_role("option", name=label).click()
+            _wait_text(page, rf"main-s0-{EPISODE:06d}")
+            fan = workbench.data.fan(EPISODE)
+            n_valid = int(fan.valid[:, tolerance_index("mild")].sum())
+            m = _wait_text(page, r"(\d+) valid / (\d+)")
+            assert (int(m.group(1)), int(m.group(2))) == (n_valid, len(fan))
+            assert int(_wait_text(page, r"survive: (\d+)").group(1)) == n_valid
+            page.screenshot(path=str(SHOTS / "02_episode.png"))
+
+            # a keep-out box across part of the fan: the count the library computes
+            box = default_keep_out_box(fan, "mild")
+            keep = ConstraintSet((box,)).filter(fan.strategies)
+            expected = int((fan.valid[:, tolerance_index("mild")] & keep).sum())
+            assert 0 < expected < n_valid
+            page.get_by_role("button", name="Add keep-out box").click()
+            _wait_text(page, rf"survive: {expected} valid")
+            time.sleep(1.0)
+            page.screenshot(path=str(SHOTS / "03_keep_out_box.png"))
+
+            # play: the time display advances
+            t0 = _time_shown(page)
+            page.get_by_role("button", name="Play").click()
+            time.sleep(1.5)
+            t1 = _time_shown(page)
+            assert t1 > t0 + 0.3, (t0, t1)
+            page.screenshot(path=str(SHOTS / "04_playing.png"))
+
+            # a second tab: its own episode, no constraints; the first tab is unchanged
+            other = ctx.new_page()
+            other.goto(url)
+            _wait_text(other, r"no constraints: survive: \d+", 60.0)
+            assert int(_wait_text(page, r"survive: (\d+) valid").group(1)) == expected
+            assert len(workbench.sessions) >= 2
+            assert session.state.episode == EPISODE and len(session.state.constraints) == 1
+        finally:
+            browser.close()

@@ -1,0 +1,153 @@
+"""The workbench app driven through real tabs (headless viser clients on 127.0.0.1) with the
+shipped demo data: refiltering, per-tab state, the state file, responsiveness."""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ambit_lab.planner import (
+    ConstraintSet,
+    ForbiddenLean,
+    PelvisKeepOutBox,
+    TorsoObstacle,
+    WaistRange,
+)
+from ambit_lab.viz.fan import default_keep_out_box, tolerance_index
+from ambit_lab.viz.workbench_state import StateError, WorkbenchState
+
+
+def _survive(session: Any) -> int:
+    m = re.search(r"survive: (\d+)", session.counts_md.content)
+    assert m is not None, session.counts_md.content
+    return int(m.group(1))
+
+
+def _library_survivors(session: Any, cs: ConstraintSet) -> int:
+    """What the library says: valid at the tab's tolerance and passing ConstraintSet.filter."""
+    fan = session.fan
+    valid = fan.valid[:, tolerance_index(session.state.tolerance)]
+    return int((valid & cs.filter(fan.strategies)).sum())
+
+
+def test_state_round_trip(tmp_path: Path) -> None:
+    """A state with every constraint kind, a selection and ghosts survives save and load
+    unchanged; a bad field is refused with its name."""
+    cs = ConstraintSet(
+        (
+            PelvisKeepOutBox(center_m=(0.3, 0.0, 0.7), size_m=(0.2, 0.6, 0.6), yaw_deg=15.0),
+            TorsoObstacle(z_max_m=0.68),
+            WaistRange(lo_rad=(-0.1, -0.2), hi_rad=(0.1, 0.2)),
+            ForbiddenLean(max_deg=4.0, direction_xy=(0.0, 1.0)),
+        )
+    )
+    st = WorkbenchState(
+        episode=7, tolerance="strict", selected=3, ghosts=[1, 4], ghost_t_s=1.5, constraints=cs
+    )
+    back = WorkbenchState.load(st.save(tmp_path / "state.json"))
+    assert back.to_dict() == st.to_dict()
+    assert back.constraints.to_dict() == cs.to_dict()
+    bad = st.to_dict() | {"tolerance": "tight"}
+    with pytest.raises(StateError, match="tolerance"):
+        WorkbenchState.from_dict(bad)
+
+
+def test_refilter_count_equals_library(open_tab: Callable[[], Any]) -> None:
+    """Adding each constraint kind through the GUI shows the surviving count that
+    ConstraintSet.filter computes on the episode's strategies; clearing restores the valid
+    count."""
+    s = open_tab()
+    s.load_episode(18)
+    n_valid = int(s.fan.valid[:, tolerance_index("mild")].sum())
+    assert _survive(s) == n_valid
+    assert f"{n_valid} valid / {len(s.fan)}" in s.counts_md.content
+    s.add_box_btn.value = True  # a click
+    box = default_keep_out_box(s.fan, "mild")
+    expected = _library_survivors(s, ConstraintSet((box,)))
+    assert 0 < expected < n_valid  # the default box cuts across the fan
+    assert _survive(s) == expected
+    for button in (s.add_torso_btn, s.add_waist_btn, s.add_lean_btn):
+        button.value = True
+        assert _survive(s) == _library_survivors(s, s.state.constraints)
+    assert len(s.state.constraints) == 4
+    s.clear_btn.value = True
+    assert _survive(s) == n_valid
+
+
+def test_two_tabs_keep_separate_state(open_tab: Callable[[], Any]) -> None:
+    """Two tabs on one server: an episode, a selection and a box in one tab change nothing in
+    the other."""
+    a, b = open_tab(), open_tab()
+    assert a is not b and a.state is not b.state
+    a.load_episode(5)
+    a.select(4)
+    a.add_box_btn.value = True
+    assert b.state.episode == 0
+    assert len(b.state.constraints) == 0 and "no constraints" in b.counts_md.content
+    b.load_episode(11)
+    b.select(2)
+    assert (a.state.episode, a.state.selected, len(a.state.constraints)) == (5, 4, 1)
+    assert (b.state.episode, b.state.selected) == (11, 2)
+
+
+def test_save_and_load_restore_the_tab(open_tab: Callable[[], Any], tmp_path: Path) -> None:
+    """Saving a tab's state and loading it in a fresh tab restores episode, tolerance,
+    constraints, selection and the surviving count."""
+    a = open_tab()
+    a.load_episode(16)
+    a.tol_dd.value = "loose"
+    a.add_box_btn.value = True
+    a.select(6)
+    a.state_txt.value = str(tmp_path / "state.json")
+    a.save_btn.value = True
+    b = open_tab()
+    b.load_state(tmp_path / "state.json")
+    assert b.state.to_dict() | {"playback_t_s": 0} == a.state.to_dict() | {"playback_t_s": 0}
+    assert _survive(b) == _survive(a)
+
+
+def test_play_advances_time(open_tab: Callable[[], Any]) -> None:
+    """Play advances the playback time and moves the robot; Pause stops it."""
+    s = open_tab()
+    s.load_episode(7)
+    s.time_slider.value = 0.0
+    pelvis0 = np.array(s.robot.body_nodes[0].position)
+    s.play_btn.value = True
+    time.sleep(0.6)
+    s.pause_btn.value = True
+    t = s.time_slider.value
+    assert t > 0.2
+    assert re.search(r"t = (\d+\.\d+) s", s.time_txt.value) is not None
+    time.sleep(0.2)
+    assert s.time_slider.value == t
+    assert not np.allclose(np.array(s.robot.body_nodes[0].position), pelvis0, atol=1e-6)
+
+
+def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
+    """Moving the keep-out box back and forth across a 41-candidate fan (each edit strikes out
+    or restores many curves) refilters and redraws in a median of under 100 ms."""
+    s = open_tab()
+    s.load_episode(0)
+    assert len(s.fan) == 41
+    editor = s.add_constraint(default_keep_out_box(s.fan, "mild"))
+    x0 = editor.center.value[0]
+    times, counts = [], set()
+    for i in range(20):
+        c = list(editor.center.value)
+        c[0] = x0 + (0.03 if i % 2 == 0 else 0.0)
+        t0 = time.perf_counter()
+        editor.center.value = tuple(c)  # fires the refilter + redraw, as a drag does
+        times.append(time.perf_counter() - t0)
+        counts.add(_survive(s))
+    median_ms = 1e3 * float(np.median(times))
+    print(f"refilter + redraw, 41 candidates: median {median_ms:.2f} ms over 20 edits")
+    assert len(counts) == 2  # the edits did change the fan
+    assert median_ms < 100.0
+    assert math.isfinite(s.last_refilter_s)
