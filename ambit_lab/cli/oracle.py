@@ -78,6 +78,9 @@ def stats(
     out: Annotated[
         Path | None, typer.Option("--out", help="Also write JSON (with provenance).")
     ] = None,
+    figures: Annotated[
+        Path | None, typer.Option("--figures", help="Write the E0 plotly figures (HTML) here.")
+    ] = None,
 ) -> None:
     """E0 over a dataset: valid per episode, unsolvable share, distinct strategies, multimodal
     share, silhouette at k=2, TwoNN dimension, validity against planned pelvis speed and
@@ -100,6 +103,16 @@ def stats(
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps({**summary, "provenance": provenance()}, indent=2) + "\n")
+    if figures is not None:
+        from ambit_lab.oracle.figures import counts_figure, validity_curves_figure
+
+        figures.mkdir(parents=True, exist_ok=True)
+        validity_curves_figure(summary).write_html(
+            figures / "e0_validity.html", include_plotlyjs="cdn"
+        )
+        counts_figure(list(episodes.values())).write_html(
+            figures / "e0_counts.html", include_plotlyjs="cdn"
+        )
     if as_json:
         print_json(summary)
         return
