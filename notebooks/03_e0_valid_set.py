@@ -22,11 +22,10 @@ import json
 import tempfile
 from pathlib import Path
 
-import plotly.graph_objects as go
-
 from ambit_lab.oracle.candidates import CandidateCfg
 from ambit_lab.oracle.dataset import load_dataset
 from ambit_lab.oracle.episode import OracleCfg
+from ambit_lab.oracle.figures import counts_figure, validity_curves_figure
 from ambit_lab.oracle.runner import run_oracle
 from ambit_lab.oracle.stats import e0_stats
 from ambit_lab.provenance import RESULTS
@@ -66,36 +65,10 @@ for tol in ("strict", "mild", "loose"):
             )
         },
     )
-speed = stats["validity_vs_planned_speed_strict"]
-margin = stats["validity_vs_anticipation_margin_strict"]
-fig = go.Figure(
-    go.Bar(
-        x=[
-            f"{lo:.2f}-{hi:.2f}"
-            for lo, hi in zip(speed["bin_lo_mps"], speed["bin_hi_mps"], strict=True)
-        ],
-        y=speed["p_valid"],
-        text=speed["count"],
-    )
-)
-fig.update_layout(title="P(valid, strict) against planned peak pelvis speed [m/s]", height=350)
-fig
+validity_curves_figure(stats)
+
+# %% [markdown]
+# ## Valid candidates and distinct strategies per episode (the tiny run here)
 
 # %%
-bins = margin["bins"]
-fig = go.Figure(
-    go.Bar(
-        x=[
-            f"{lo:+.2f}..{hi:+.2f}"
-            for lo, hi in zip(bins["bin_lo_s"], bins["bin_hi_s"], strict=True)
-        ],
-        y=bins["p_valid"],
-        text=bins["count"],
-    )
-)
-fig.update_layout(
-    title=f"P(valid, strict) against anticipation margin t_sat - t_rec [s]: "
-    f"early {margin['early']}, late {margin['late']}",
-    height=350,
-)
-fig
+counts_figure(list(episodes.values()))
