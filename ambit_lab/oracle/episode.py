@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -131,8 +132,18 @@ def _planned_figures(s: Strategy) -> tuple[float, float]:
     return float(speed), recruitment_onset_s(s.t_s, ref.T_world_pelvis, ref.waist_rad)
 
 
-def run_episode(robot: Robot, task: Task, seed: int, cfg: OracleCfg | None = None) -> EpisodeResult:
-    """Candidates, full-dynamics labels, descriptors and dedup of one episode."""
+def run_episode(
+    robot: Robot,
+    task: Task,
+    seed: int,
+    cfg: OracleCfg | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> EpisodeResult:
+    """Candidates, full-dynamics labels, descriptors and dedup of one episode.
+
+    ``progress(done, total)`` is called once the candidates exist (done = 0) and after each
+    candidate's rollout.
+    """
     cfg = cfg or OracleCfg()
     t0 = time.perf_counter()
     dt = cfg.rollout.wbik.dt_s
@@ -141,6 +152,8 @@ def run_episode(robot: Robot, task: Task, seed: int, cfg: OracleCfg | None = Non
     cands = generate_candidates(robot, task, seed, cfg.candidates, cfg.rollout.wbik, hands=hands)
     t_gen = time.perf_counter() - t0
     K = len(cands)
+    if progress is not None:
+        progress(0, K)
     exec_t = np.arange(0.0, task.duration_s + 1e-9, EXEC_DT_S)
     res = {
         "valid": np.zeros((K, 3), dtype=bool),
@@ -182,6 +195,8 @@ def run_episode(robot: Robot, task: Task, seed: int, cfg: OracleCfg | None = Non
             cand.strategy
         )
         res["steps"][k] = len(rec)
+        if progress is not None:
+            progress(k + 1, K)
     reps = np.zeros((3, K), dtype=bool)
     for i in range(3):
         idx = np.flatnonzero(res["valid"][:, i])

@@ -8,7 +8,6 @@ that compute at the same time do not corrupt each other's kinematics.
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -29,8 +28,6 @@ from ambit_lab.viz.task_draw import hand_target_poses
 
 #: The quick oracle of a new task in the app: 5 candidates (one per family), a few seconds.
 QUICK_CANDIDATES = CandidateCfg(n_warp=1, n_nullspace=1, n_sobol=1, n_offset=1)
-#: Measured cost of one candidate's full-dynamics rollout on these machines [s] (progress bar).
-SECONDS_PER_CANDIDATE = 0.6
 
 
 class WorkbenchData:
@@ -106,12 +103,6 @@ class WorkbenchData:
         rng = np.random.default_rng(seed)
         return sample_task(TaskSuiteCfg(), family, rng, task_id=f"new-{family}-{seed}", seed=seed)
 
-    @staticmethod
-    def expected_generate_s(quick: bool) -> float:
-        """Rough wall time of :meth:`generate` [s], for a progress estimate."""
-        k = QUICK_CANDIDATES.total if quick else CandidateCfg().total
-        return 1.0 + SECONDS_PER_CANDIDATE * k
-
     def generate(
         self,
         task: Task,
@@ -125,27 +116,17 @@ class WorkbenchData:
             task: the task.
             seed: oracle seed of the episode.
             quick: 5 candidates instead of the 41 of the paper.
-            progress: called about every 0.25 s with an estimated fraction in [0, 1) of the
-                expected time (``run_episode`` has no progress hook), and with 1.0 at the end.
+            progress: called with the fraction done in [0, 1]: 0.1 once the candidates are
+                generated (kinematic QP runs), then after each candidate's rollout.
         """
         cfg = OracleCfg(candidates=QUICK_CANDIDATES if quick else CandidateCfg())
-        done = threading.Event()
-        if progress is not None:
-            expected = self.expected_generate_s(quick)
-            t0 = time.perf_counter()
 
-            def tick() -> None:
-                while not done.wait(0.25):
-                    progress(min(0.95, (time.perf_counter() - t0) / expected))
-
-            threading.Thread(target=tick, daemon=True).start()
-        try:
-            with self.lock:
-                return run_episode(self.robot, task, seed, cfg)
-        finally:
-            done.set()
+        def hook(done: int, total: int) -> None:
             if progress is not None:
-                progress(1.0)
+                progress(0.1 + 0.9 * done / max(total, 1))
+
+        with self.lock:
+            return run_episode(self.robot, task, seed, cfg, progress=hook)
 
     def run(self, task: Task, strategy: Strategy | None, label: str) -> Execution:
         """Execute anew in full dynamics (torque executor): B1 without a strategy, else the
@@ -171,4 +152,4 @@ class WorkbenchData:
             return hand_target_poses(self.robot, task)[1]
 
 
-__all__ = ["QUICK_CANDIDATES", "SECONDS_PER_CANDIDATE", "WorkbenchData"]
+__all__ = ["QUICK_CANDIDATES", "WorkbenchData"]
