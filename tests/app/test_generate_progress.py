@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 from ambit_lab.model import Robot
 from ambit_lab.viz.workbench_data import WorkbenchData
 
@@ -15,4 +17,4 @@ def test_generate_reports_progress_per_candidate(r1: Robot) -> None:
     episode = data.generate(task, seed=3, quick=True, progress=seen.append)
     assert episode.n_candidates == 5
     assert len(seen) == 6 and seen[0] == 0.1 and seen[-1] == 1.0
-    assert all(a < b for a, b in zip(seen, seen[1:], strict=False))
+    assert all(a < b for a, b in itertools.pairwise(seen))
