@@ -31,6 +31,7 @@ from typing import NamedTuple
 import daqp
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from ambit_lab.control.config import MODES, GroupWeights, Mode, WbikCfg
 from ambit_lab.control.speed_polytope import inner_scale, slab_directions
@@ -116,7 +117,9 @@ class WholeBodyIK:
         self.home: BodyState | None = None
         self.q_home_arms = robot.q_home[self.arm_q].copy()
         self._polygon: tuple[np.ndarray, np.ndarray] | None = None
-        self._J_leg: dict[int, np.ndarray] = {}  # per leg, LOCAL foot Jacobian wrt its joints
+        # per leg, the LU factors of the LOCAL foot Jacobian wrt its joints (direct LAPACK:
+        # numpy's solve costs several times more at 6 x 6)
+        self._J_leg: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         c = self.cfg
 
         def per_group(w: GroupWeights) -> np.ndarray:
@@ -132,6 +135,9 @@ class WholeBodyIK:
         self._fence_rot = np.array(c.fence_rot_rad)
         self.R_pelvis0 = np.eye(3)
         self._legs = np.concatenate(self.leg_v)
+        self._S_template = np.zeros((self.model.nv, N_X))
+        self._S_template[self.waist_v, 6:8] = np.eye(2)
+        self._S_template[self.arm_v, 8:18] = np.eye(10)
 
     def __repr__(self) -> str:
         return f"WholeBodyIK(robot={self.robot.name!r}, dt_s={self.cfg.dt_s})"
@@ -162,12 +168,10 @@ class WholeBodyIK:
         ``computeJointJacobians`` and ``updateFramePlacements`` at q on ``self.data``."""
         nv = self.model.nv
         R = self.data.oMi[1].rotation
-        S = np.zeros((nv, N_X))
+        S = self._S_template.copy()  # waist and arm identity blocks are constant
         s0 = np.zeros(nv)
         S[0:3, 0:3] = R.T
         S[3:6, 3:6] = R.T
-        S[self.waist_v, 6:8] = np.eye(2)
-        S[self.arm_v, 8:18] = np.eye(10)
         self._J_leg = {}
         gain = self.cfg.foot_correction_gain / self.cfg.dt_s
         for leg, fid, T0 in zip(self.leg_v, self.foot_ids, self.T_world_foot0, strict=True):
@@ -175,8 +179,11 @@ class WholeBodyIK:
             rhs = np.empty((6, 7))
             rhs[:, :6] = J[:, 0:6] @ S[0:6, 0:6]
             rhs[:, 6] = gain * pin.log6(self.data.oMf[fid].actInv(T0)).vector  # local frame
-            self._J_leg[len(self._J_leg)] = J[:, leg]
-            sol = np.linalg.solve(J[:, leg], rhs)
+            lu, piv, info = lapack.dgetrf(J[:, leg])  # LU of the 6 x 6 leg Jacobian
+            if info != 0:
+                raise np.linalg.LinAlgError(f"singular leg Jacobian (LAPACK info {info})")
+            self._J_leg[len(self._J_leg)] = (lu, piv)
+            sol = lapack.dgetrs(lu, piv, rhs)[0]
             S[leg, 0:6] = -sol[:, :6]
             s0[leg] = sol[:, 6]
         return S, s0
@@ -217,7 +224,7 @@ class WholeBodyIK:
         f = -(A_ee.T @ b_ee)
 
         # body: strategy following (soft) and posture toward the reference, all diagonal
-        cur = self.body_state(q)
+        cur = BodyState(data.oMi[1].homogeneous, q[self.waist_q], np.zeros(6), np.zeros(2))
         ref = self.home if mode == "b1" else body
         if ref is None:
             raise ValueError("soft mode needs the plan's body state")
@@ -250,7 +257,7 @@ class WholeBodyIK:
         room_hi = np.maximum(self.p_pelvis0 + self._fence_hi - q[:3], 0.0)
         lb[0:3] = -np.minimum(room_lo / dt, np.sqrt(2.0 * a_stop * room_lo))
         ub[0:3] = np.minimum(room_hi / dt, np.sqrt(2.0 * a_stop * room_hi))
-        r_dev = pin.log3(pin.Quaternion(q[3:7]).toRotationMatrix() @ self.R_pelvis0.T)
+        r_dev = pin.log3(data.oMi[1].rotation @ self.R_pelvis0.T)
         lb[3:6] = np.maximum(-cfg.w_pelvis_max_radps, (-self._fence_rot - r_dev) / dt)
         ub[3:6] = np.minimum(cfg.w_pelvis_max_radps, (self._fence_rot - r_dev) / dt)
         lb[3:6] = np.minimum(lb[3:6], ub[3:6])
@@ -378,7 +385,8 @@ class WholeBodyIK:
             zip(self.leg_v, self.foot_ids, self.T_world_foot0, strict=True)
         ):
             e = pin.log6(pin.updateFramePlacement(self.model, self.data, fid).actInv(T0)).vector
-            q[leg + 1] += np.linalg.solve(self._J_leg[i], e)
+            lu, piv = self._J_leg[i]
+            q[leg + 1] += lapack.dgetrs(lu, piv, e)[0]
 
     def _step_prescribed(self, q: np.ndarray, hands: HandsRef, body_next: BodyState) -> StepResult:
         cfg, model, data = self.cfg, self.model, self.data
