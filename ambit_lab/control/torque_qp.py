@@ -98,6 +98,7 @@ class TorqueQP:
             [robot.frame_id(c) for c in corners[4 * i : 4 * i + 4]] for i in range(2)
         ]
         self.G4 = np.tile(self.G, (1, 4))  # (3, 16)
+        self._K_cross = _cross_operator(self.G)  # (12, 3)
         c = self.cfg
         self._diag = np.arange(self.nz)
         self._diag_w = np.concatenate(
@@ -159,7 +160,7 @@ class TorqueQP:
             J = pin.getFrameJacobian(model, data, fid, LWA)
             p_foot = data.oMf[fid].translation
             r = np.array([data.oMf[c].translation for c in self.corners_of_foot[i]]) - p_foot
-            C = _cross_columns(r, self.G)  # (3, 16): r_k x g_j at column 4 k + j
+            C = _cross_columns(r, self._K_cross)  # (3, 16): r_k x g_j at column 4 k + j
             cols = slice(16 * i, 16 * i + 16)
             JcT_G[:, cols] = J[:3].T @ self.G4 + J[3:].T @ C
             # foot task: stay on the initial pose (6-D, local frame)
@@ -226,9 +227,15 @@ class TorqueQP:
         return TorqueCommand(np.clip(tau, -self.tau_max, self.tau_max), a, f, int(status))
 
 
-def _cross_columns(r: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """Cross products ``r_k x g_j`` (3, K * J) of K points (K, 3) with J vectors (3, J), column
-    ``J k + j`` (written out: ``np.cross`` costs ~50 us of overhead at this size)."""
-    rx, ry, rz = (r[:, i, None] for i in range(3))  # (K, 1)
-    gx, gy, gz = G
-    return np.stack([ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx]).reshape(3, -1)
+def _cross_operator(G: np.ndarray) -> np.ndarray:
+    """K (3 J, 3) with ``(K r)[3 j : 3 j + 3] = r x g_j`` for the J columns of G (3, J)."""
+    return np.vstack([-pin.skew(g) for g in G.T])
+
+
+def _cross_columns(r: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Cross products ``r_k x g_j`` (3, K * J) of K points (K, 3) with the J vectors behind the
+    operator ``K`` (:func:`_cross_operator`), column ``J k + j``: one small matmul
+    (``np.cross`` costs ~50 us of overhead at this size)."""
+    n_gen = K.shape[0] // 3
+    prod = (K @ r.T).reshape(n_gen, 3, len(r))  # [j, axis, k]
+    return prod.transpose(1, 2, 0).reshape(3, -1)
