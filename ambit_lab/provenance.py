@@ -53,3 +53,12 @@ def provenance(**extra: Any) -> dict[str, Any]:
         "machine": f"{platform.machine()}, {os.cpu_count()} cores",
         **extra,
     }
+
+
+def write_json_with_provenance(path: Path, data: dict[str, Any], **extra: Any) -> Path:
+    """Write ``data`` plus a ``provenance`` block (``extra`` added to it) as indented JSON."""
+    import json
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({**data, "provenance": provenance(**extra)}, indent=2) + "\n")
+    return path

@@ -16,7 +16,6 @@ Run: ``.venv/bin/python apps/show_robot.py --robot g1 --port 8080``, then open t
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable
 from typing import Literal, NamedTuple
 
@@ -26,6 +25,7 @@ import viser
 
 from ambit_lab.model import Robot, load_robot
 from ambit_lab.viz import ViserRobot
+from ambit_lab.viz.viser_robot import serve_until_interrupted
 
 ARM_GROUPS = ("left_arm", "right_arm")
 
@@ -100,13 +100,7 @@ def main(robot: Literal["r1", "g1"] = "r1", host: str = "127.0.0.1", port: int =
     """Serve the robot at http://HOST:PORT until interrupted (Ctrl-C)."""
     server = viser.ViserServer(host=host, port=port)
     setup(server, load_robot(robot))
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        server.stop()
+    serve_until_interrupted(server)
 
 
 if __name__ == "__main__":

@@ -62,6 +62,7 @@ from ambit_lab.viz.fan import (
 from ambit_lab.viz.playback import Execution, execution_figure
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments
+from ambit_lab.viz.viser_robot import serve_until_interrupted
 from ambit_lab.viz.workbench_data import WorkbenchData
 from ambit_lab.viz.workbench_state import StateError, WorkbenchState
 
@@ -747,13 +748,7 @@ def main(
     if data == DEMO_DATA and robot != "r1":
         data = None  # the shipped data is the R1's
     setup(server, rob, data if data is not None and data.exists() else None)
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        server.stop()
+    serve_until_interrupted(server)
 
 
 if __name__ == "__main__":

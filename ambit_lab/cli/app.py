@@ -5,7 +5,6 @@ from __future__ import annotations
 import importlib.util
 import ipaddress
 import sys
-import time
 from pathlib import Path
 from types import ModuleType
 from typing import Annotated, Literal
@@ -79,10 +78,6 @@ def app_cmd(
         f"workbench: http://{shown}:{server.get_port()}  (robot {robot}, data {data or 'none'}); "
         "Ctrl-C stops it"
     )
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        server.stop()
+    from ambit_lab.viz.viser_robot import serve_until_interrupted
+
+    serve_until_interrupted(server)

@@ -85,11 +85,10 @@ def stats(
     """E0 over a dataset: valid per episode, unsolvable share, distinct strategies, multimodal
     share, silhouette at k=2, TwoNN dimension, validity against planned pelvis speed and
     anticipation margin."""
-    import json
 
     from ambit_lab.oracle.dataset import DatasetError, load_dataset
     from ambit_lab.oracle.stats import e0_stats
-    from ambit_lab.provenance import provenance
+    from ambit_lab.provenance import write_json_with_provenance
 
     try:
         manifest, episodes = load_dataset(data)
@@ -101,8 +100,7 @@ def stats(
     except (DatasetError, ValueError) as err:
         fail(err)
     if out is not None:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps({**summary, "provenance": provenance()}, indent=2) + "\n")
+        write_json_with_provenance(out, summary)
     if figures is not None:
         from ambit_lab.oracle.figures import counts_figure, validity_curves_figure
 

@@ -172,12 +172,9 @@ def check(
     except ModelError as err:
         fail(err)
     if out is not None:
-        import json
+        from ambit_lab.provenance import write_json_with_provenance
 
-        from ambit_lab.provenance import provenance
-
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps({**report, "provenance": provenance(seed=seed)}, indent=2) + "\n")
+        write_json_with_provenance(out, report, seed=seed)
     if as_json:
         print_json(report)
     else:

@@ -124,13 +124,9 @@ def stats(
     rows = shard_episode_stats(shard, workers=workers, limit=limit, progress=not as_json)
     summary = {"shard": str(shard_dir), "robot": shard.robot, "seed": shard.seed, **summarize(rows)}
     if out is not None:
-        import json
+        from ambit_lab.provenance import write_json_with_provenance
 
-        from ambit_lab.provenance import provenance
-
-        record = {**summary, "provenance": provenance(shard_content_sha256=shard.content_sha256)}
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(record, indent=2) + "\n")
+        write_json_with_provenance(out, summary, shard_content_sha256=shard.content_sha256)
     if as_json:
         print_json(summary)
         return

@@ -21,19 +21,24 @@ def _rate(mask: np.ndarray) -> float | None:
     return float(mask.mean()) if mask.size else None
 
 
+def _binned(x: np.ndarray, valid: np.ndarray, edges: np.ndarray, unit: str) -> dict[str, list]:
+    """P(valid) of the samples whose ``x`` falls in each bin [lo, hi), with the bin counts;
+    keys ``bin_lo_<unit>``, ``bin_hi_<unit>``, ``count``, ``p_valid``."""
+    rows: dict[str, list] = {f"bin_lo_{unit}": [], f"bin_hi_{unit}": [], "count": [], "p_valid": []}
+    for lo, hi in itertools.pairwise(edges):
+        m = (x >= lo) & (x < hi)
+        rows[f"bin_lo_{unit}"].append(float(lo))
+        rows[f"bin_hi_{unit}"].append(float(hi))
+        rows["count"].append(int(m.sum()))
+        rows["p_valid"].append(_rate(valid[m]))
+    return rows
+
+
 def validity_vs_speed(episodes: list[EpisodeResult], tol_index: int = 0) -> dict[str, list]:
     """P(valid) of oracle strategies against their planned peak pelvis speed (binned)."""
     speed = np.concatenate([e.planned_peak_speed_mps for e in episodes])
     valid = np.concatenate([e.valid[:, tol_index] for e in episodes])
-    edges = np.array(SPEED_BINS_MPS)
-    rows: dict[str, list] = {"bin_lo_mps": [], "bin_hi_mps": [], "count": [], "p_valid": []}
-    for lo, hi in itertools.pairwise(edges):
-        m = (speed >= lo) & (speed < hi)
-        rows["bin_lo_mps"].append(float(lo))
-        rows["bin_hi_mps"].append(float(hi))
-        rows["count"].append(int(m.sum()))
-        rows["p_valid"].append(_rate(valid[m]))
-    return rows
+    return _binned(speed, valid, np.array(SPEED_BINS_MPS), "mps")
 
 
 def validity_vs_margin(episodes: list[EpisodeResult], tol_index: int = 0) -> dict[str, Any]:
@@ -52,13 +57,7 @@ def validity_vs_margin(episodes: list[EpisodeResult], tol_index: int = 0) -> dic
         return {"early": None, "late": None, "bins": {}}
     mg, vd = np.concatenate(margin), np.concatenate(valid)
     edges = np.array([-10.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 10.0])
-    bins: dict[str, list] = {"bin_lo_s": [], "bin_hi_s": [], "count": [], "p_valid": []}
-    for lo, hi in itertools.pairwise(edges):
-        m = (mg >= lo) & (mg < hi)
-        bins["bin_lo_s"].append(float(lo))
-        bins["bin_hi_s"].append(float(hi))
-        bins["count"].append(int(m.sum()))
-        bins["p_valid"].append(_rate(vd[m]))
+    bins = _binned(mg, vd, edges, "s")
     return {
         "early_margin_s": EARLY_MARGIN_S,
         "early": _rate(vd[mg > EARLY_MARGIN_S]),

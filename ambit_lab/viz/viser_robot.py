@@ -129,3 +129,16 @@ class ViserRobot:
 def _alpha(mesh: BodyMesh) -> float | None:
     a = float(mesh.rgba[3])
     return None if a >= 1.0 else a
+
+
+def serve_until_interrupted(server: viser.ViserServer, poll_s: float = 1.0) -> None:
+    """Keep a viser server running until Ctrl-C, then stop it (which frees its port)."""
+    import time
+
+    try:
+        while True:
+            time.sleep(poll_s)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
