@@ -59,8 +59,10 @@ def robot_info(name: str) -> dict[str, Any]:
             "upper_rad": float(hi[i]),
             "v_max_radps": j.v_max_radps,
             "tau_max_nm": j.tau_max_nm,
+            "tau_source": j.tau_source,
             "kp": j.kp,
             "kd": j.kd,
+            "gain_source": j.gain_source,
             "home_rad": j.home_rad,
         }
         for i, j in enumerate(robot.cfg.joints)
@@ -150,6 +152,11 @@ def info(
     for side, f in data["feet"].items():
         console.print(f"{side} sole corners in {f['body']}: {f['sole_corners_m']}")
     console.print(f"torque limits: {data['torque_limit_source']}")
+    console.print(f"PD gains: {data['pd_gain_source']}")
+    for source in sorted(
+        {j["tau_source"] for j in data["joints"]} | {j["gain_source"] for j in data["joints"]}
+    ):
+        console.print(f"  - {source}")
 
 
 @app.command("check")

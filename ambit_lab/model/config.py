@@ -74,6 +74,8 @@ class JointCfg:
     kp: float  # hardware PD stiffness [N m / rad]
     kd: float  # hardware PD damping [N m s / rad]
     home_rad: float  # home posture angle [rad]
+    tau_source: str  # where the torque limit comes from (a citation of ``RobotCfg.citations``)
+    gain_source: str  # where kp and kd come from (a citation of ``RobotCfg.citations``)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -202,6 +204,16 @@ def parse_robot_cfg(data: dict[str, Any], path: Path) -> RobotCfg:
             raise RobotConfigError(f"{where}.sha256: expected 64 lowercase hex digits")
         assets.append(asset)
 
+    citations = _require(data, "citations", dict, w)
+
+    def cited(p: dict, key: str, where: str) -> str:
+        ref = _require(p, key, str, where)
+        if ref not in citations:
+            raise RobotConfigError(
+                f"{where}.{key}: {ref!r} is not a citation; citations: {', '.join(citations)}"
+            )
+        return str(citations[ref])
+
     groups = _require(data, "groups", dict, w)
     params = _require(data, "joint", dict, w)
     joints: list[JointCfg] = []
@@ -225,6 +237,8 @@ def parse_robot_cfg(data: dict[str, Any], path: Path) -> RobotCfg:
                     kp=_finite(p.get("kp"), f"{where}.kp", positive=True),
                     kd=_finite(p.get("kd"), f"{where}.kd", positive=True),
                     home_rad=_finite(p.get("home_rad"), f"{where}.home_rad"),
+                    tau_source=cited(p, "tau_src", where),
+                    gain_source=cited(p, "gain_src", where),
                 )
             )
     unknown = sorted(set(params) - {j.name for j in joints})

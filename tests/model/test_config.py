@@ -58,16 +58,33 @@ def test_sole_corners_are_sphere_bottoms(robot: Robot) -> None:
         )
 
 
-def test_torque_limits_follow_the_declared_rule(robot: Robot) -> None:
-    """Torque limits are min(ctrlrange, actuatorfrcrange) of the upstream MJCF, per joint."""
+def test_torque_limits_are_the_joints_actuatorfrcrange(robot: Robot) -> None:
+    """Torque limits are the upstream joint actuatorfrcrange (for the R1 also its URDF efforts;
+    the R1 MJCF's motor ctrlrange values are the G1's motors and are not used)."""
     up = _upstream_model(robot)
+    root = ET.parse(robot.asset_dir / robot.cfg.urdf).getroot()
+    effort = {j.get("name"): j.find("limit") for j in root.iter("joint")}
     for j in robot.cfg.joints:
         jid = up.joint(j.name).id
-        act = next(a for a in range(up.nu) if up.actuator_trnid[a][0] == jid)
-        limits = [up.actuator_ctrlrange[act][1]]
-        if up.jnt_actfrclimited[jid]:
-            limits.append(up.jnt_actfrcrange[jid][1])
-        assert j.tau_max_nm == pytest.approx(min(limits)), j.name
+        assert up.jnt_actfrclimited[jid], j.name
+        assert j.tau_max_nm == pytest.approx(up.jnt_actfrcrange[jid][1]), j.name
+        limit = effort[j.name]
+        assert limit is not None
+        if robot.name == "r1":  # the G1's URDF efforts differ from its MJCF on the ankles
+            assert j.tau_max_nm == pytest.approx(float(limit.get("effort"))), j.name
+        assert j.tau_source and j.gain_source, j.name
+
+
+def test_r1_limits_and_gains_are_unitrees_published_figures() -> None:
+    """The R1: shoulders at 60 N m (not the G1's 25), elbow 33; Unitree's training gains."""
+    cfg = {j.name: j for j in load_robot_cfg("r1").joints}
+    assert cfg["left_shoulder_pitch_joint"].tau_max_nm == 60.0
+    assert cfg["left_elbow_joint"].tau_max_nm == 33.0
+    assert cfg["right_ankle_roll_joint"].tau_max_nm == 50.0
+    assert (cfg["left_knee_joint"].kp, cfg["left_knee_joint"].kd) == (100.0, 2.0)
+    assert (cfg["left_shoulder_pitch_joint"].kp, cfg["left_shoulder_pitch_joint"].kd) == (40.0, 2.0)
+    assert (cfg["left_wrist_roll_joint"].kp, cfg["left_wrist_roll_joint"].kd) == (20.0, 1.0)
+    assert "r1_constants.py" in cfg["left_elbow_joint"].gain_source
 
 
 def test_velocity_and_position_limits_match_urdf(robot: Robot) -> None:
@@ -112,6 +129,10 @@ def _raw(name: str) -> dict:
         (
             lambda d: d["joint"]["waist_yaw_joint"].update(kp=-1.0),
             "joint.waist_yaw_joint.kp: expected a positive number",
+        ),
+        (
+            lambda d: d["joint"]["waist_yaw_joint"].update(gain_src="forum_post"),
+            "joint.waist_yaw_joint.gain_src: 'forum_post' is not a citation; citations: ",
         ),
         (
             lambda d: d["upstream"]["files"][0].update(sha256="xyz"),
