@@ -63,7 +63,7 @@ for col, (ex, rec) in enumerate(records.items(), start=1):
     for h, side in enumerate(("left", "right")):
         fig.add_trace(go.Scatter(x=t, y=rec.err_pos_m[:, h], name=f"{ex} {side}"), row=1, col=col)
     fig.add_hline(y=MILD.pos_m, line_dash="dot", row=1, col=col)
-    fig.add_trace(go.Scatter(x=t, y=rec.com_margin_m, name=f"{ex} CoM"), row=2, col=col)
+    fig.add_trace(go.Scatter(x=t, y=rec.com_support_margin_m, name=f"{ex} CoM"), row=2, col=col)
     fig.add_trace(
         go.Scatter(x=t, y=rec.f_feet_n[:, :, 2].sum(axis=1), name=f"{ex} Fz"), row=3, col=col
     )

@@ -115,3 +115,15 @@ def rollout_cmd(
         "ratio_to_bare_physics",
     ):
         console.print(f"{key}: {summary[key]}")
+    contact = summary["self_collision"]
+    if contact is not None:
+        first = contact["first"]
+        console.print(
+            f"self-collision: first at {first['t_s']:.2f} s, {' - '.join(first['bodies'])} "
+            f"({1e3 * first['depth_m']:.1f} mm deep)"
+        )
+        for p in contact["pairs"]:
+            console.print(
+                f"  {' - '.join(p['bodies'])}: from {p['first_t_s']:.2f} s, {p['steps']} steps, "
+                f"max {1e3 * p['max_depth_m']:.1f} mm"
+            )

@@ -54,8 +54,8 @@ def seal(
     strategy_name: Annotated[
         str | None, typer.Option("--strategy-name", help="Name in the header (default: mode).")
     ] = None,
-    com_margin_m: Annotated[
-        float | None, typer.Option("--com-margin-m", help="Planner CoM margin [m].")
+    com_shrink_m: Annotated[
+        float | None, typer.Option("--com-shrink-m", help="Planner support-polygon shrink [m].")
     ] = None,
     joint_limit_margin_rad: Annotated[
         float | None, typer.Option("--joint-limit-margin-rad", help="Planner limit margin [rad].")
@@ -77,8 +77,8 @@ def seal(
     from ambit_lab.tasks import TaskError, TaskSuiteCfg, load_task_file, make_shard
 
     cfg = WbikCfg()
-    if com_margin_m is not None:
-        cfg = replace(cfg, com_margin_m=com_margin_m)
+    if com_shrink_m is not None:
+        cfg = replace(cfg, com_shrink_m=com_shrink_m)
     if joint_limit_margin_rad is not None:
         cfg = replace(cfg, joint_limit_margin_rad=joint_limit_margin_rad)
     try:

@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from ambit_lab.cli.common import JsonFlag, console, fail, print_json
+from ambit_lab.control.tolerance import TOLERANCE_NAMES
 
 app = typer.Typer(
     help="Oracle: validated candidate strategies per episode, and E0.", no_args_is_help=True
@@ -114,7 +115,7 @@ def stats(
     if as_json:
         print_json(summary)
         return
-    table = Table("figure", "strict", "mild", "loose")
+    table = Table("figure", *TOLERANCE_NAMES)
     for key in (
         "valid_per_episode_mean",
         "unsolvable_share",
@@ -127,7 +128,7 @@ def stats(
             key,
             *(
                 f"{summary[t][key]:.3g}" if summary[t][key] is not None else "-"
-                for t in ("strict", "mild", "loose")
+                for t in TOLERANCE_NAMES
             ),
         )
     console.print(table)

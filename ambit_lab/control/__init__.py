@@ -1,10 +1,27 @@
-"""Control: the whole-body differential-IK QP (B1, soft, hard, arms-only), strategies,
-tolerances, recruitment timing and kinematic tracking."""
+"""Control: the whole-body differential-IK QP (B1, soft, hard, arms-only), the torque QP, the
+steppable simulation and its body references, strategies, tolerances, recruitment timing,
+rollouts and kinematic tracking."""
 
+from ambit_lab.control.body_reference import (
+    BlendReference,
+    BodyReference,
+    HoldReference,
+    PlanReference,
+)
 from ambit_lab.control.config import MODES, GroupWeights, Mode, WbikCfg
+from ambit_lab.control.hands import HandReferences
 from ambit_lab.control.recruitment import anticipation_margin_s, recruitment_onset_s
+from ambit_lab.control.simulation import Measurement, RolloutCfg, Simulation
 from ambit_lab.control.strategy import STRATEGY_DT_S, BodyRef, Strategy
-from ambit_lab.control.tolerance import LOOSE, MILD, STRICT, TOLERANCES, Tolerance
+from ambit_lab.control.tolerance import (
+    LOOSE,
+    MILD,
+    STRICT,
+    TOLERANCE_NAMES,
+    TOLERANCES,
+    Tolerance,
+    tolerance_column,
+)
 from ambit_lab.control.track import KinematicRun, frozen_body_t_sat_s, hand_references, track
 from ambit_lab.control.wbik import BodyState, HandsRef, QpProblem, StepResult, WholeBodyIK
 
@@ -15,13 +32,22 @@ __all__ = [
     "STRATEGY_DT_S",
     "STRICT",
     "TOLERANCES",
+    "TOLERANCE_NAMES",
+    "BlendReference",
     "BodyRef",
+    "BodyReference",
     "BodyState",
     "GroupWeights",
+    "HandReferences",
     "HandsRef",
+    "HoldReference",
     "KinematicRun",
+    "Measurement",
     "Mode",
+    "PlanReference",
     "QpProblem",
+    "RolloutCfg",
+    "Simulation",
     "StepResult",
     "Strategy",
     "Tolerance",
@@ -31,5 +57,6 @@ __all__ = [
     "frozen_body_t_sat_s",
     "hand_references",
     "recruitment_onset_s",
+    "tolerance_column",
     "track",
 ]

@@ -49,7 +49,7 @@ class WbikCfg:
     v_pelvis_max_mps: float = 0.15  # pelvis linear speed cap [m/s]
     a_pelvis_max_mps2: float = 0.6  # pelvis linear acceleration cap [m/s^2]
     w_pelvis_max_radps: float = 1.0  # pelvis angular speed cap [rad/s] (project choice)
-    com_margin_m: float = 0.03  # the support polygon is shrunk by this [m]
+    com_shrink_m: float = 0.03  # the support polygon is shrunk by this for the CoM rows [m]
     # pelvis workspace fence, relative to the pelvis's initial position, world axes [m]
     fence_lo_m: tuple[float, float, float] = (-0.15, -0.12, -0.25)
     fence_hi_m: tuple[float, float, float] = (0.15, 0.12, 0.03)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-RECORD_SCHEMA = 1
+RECORD_SCHEMA = 2
 SLIP_M = 0.02  # foot displacement that counts as slip [m]
 
 
@@ -29,7 +29,8 @@ class RolloutRecord:
         q_ref, v_ref: (N, 31), (N, 30) the diff-IK reference.
         err_pos_m, err_rot_rad: (N, 2) hand errors against the task targets (left, right).
         p_world_com_m: (N, 3) centre of mass [m].
-        com_margin_m: (N,) CoM projection margin to the initial support polygon [m] (> 0 inside).
+        com_support_margin_m: (N,) CoM projection margin to the initial support polygon [m]
+            (> 0 inside; not shrunk).
         f_corners_n: (N, 8, 3) contact forces planned by the torque QP [N], world axes.
         f_feet_n: (N, 2, 3) contact forces MuJoCo applied on each foot [N], world axes.
         tau_nm: (N, 24) commanded torques [N m], config joint order.
@@ -38,9 +39,12 @@ class RolloutRecord:
         self_collisions: (N,) robot-robot contacts.
         fell: (N,) the fall detector fired at or before this step.
         qp_status: (N,) torque-QP status (1 solved; PD executor: 1).
+        wbik_status: (N,) diff-IK QP status of the step from k (1 solved; negative: fallback).
         wbik_step_s: (N,) wall time of the diff-IK step [s] (0 at the last step).
         exec_step_s: (N,) wall time of the executor's control computation [s].
-        meta: robot, task id, mode, executor, configs, strategy, timings (JSON-ready dict).
+        meta: robot, task id, mode, executor, configs, strategy, timings, and
+            ``self_collision`` (None, or the first contact and every pair of bodies that touched,
+            see :meth:`Simulation.self_collision_report`) (JSON-ready dict).
     """
 
     t_s: np.ndarray
@@ -51,7 +55,7 @@ class RolloutRecord:
     err_pos_m: np.ndarray
     err_rot_rad: np.ndarray
     p_world_com_m: np.ndarray
-    com_margin_m: np.ndarray
+    com_support_margin_m: np.ndarray
     f_corners_n: np.ndarray
     f_feet_n: np.ndarray
     tau_nm: np.ndarray
@@ -60,6 +64,7 @@ class RolloutRecord:
     self_collisions: np.ndarray
     fell: np.ndarray
     qp_status: np.ndarray
+    wbik_status: np.ndarray
     wbik_step_s: np.ndarray
     exec_step_s: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)

@@ -18,6 +18,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
+from ambit_lab.tasks.so3 import exp_so3
+
 STRATEGY_DT_S = 0.05  # sample period of a strategy [s]
 N_COORDS = 8  # pelvis position 3 + rotation vector 3 + waist 2
 
@@ -30,10 +32,6 @@ class BodyRef(NamedTuple):
     twist_world: np.ndarray
     waist_rad: np.ndarray
     waist_radps: np.ndarray
-
-
-def _exp3(r: np.ndarray) -> np.ndarray:
-    return np.array([pin.exp3(ri) for ri in r]) if r.ndim == 2 else pin.exp3(r)
 
 
 def left_jacobian_so3(r: np.ndarray) -> np.ndarray:
@@ -99,7 +97,7 @@ class Strategy:
         n = len(z)
         T = np.tile(np.eye(4), (n, 1, 1))
         T[:, :3, 3] = self.p_world_pelvis_home_m + z[:, :3]
-        T[:, :3, :3] = _exp3(z[:, 3:6]) @ self.R_world_pelvis_home
+        T[:, :3, :3] = exp_so3(z[:, 3:6]) @ self.R_world_pelvis_home
         omega = np.array([left_jacobian_so3(z[i, 3:6]) @ zd[i, 3:6] for i in range(n)])
         twist = np.concatenate([zd[:, :3], omega], axis=1)
         return BodyRef(T, twist, self.waist_home_rad + z[:, 6:8], zd[:, 6:8])

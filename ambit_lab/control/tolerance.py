@@ -32,3 +32,12 @@ STRICT = Tolerance(name="strict", pos_m=0.02, rot_rad=math.radians(10.0))
 MILD = Tolerance(name="mild", pos_m=0.03, rot_rad=math.radians(15.0))
 LOOSE = Tolerance(name="loose", pos_m=0.05, rot_rad=math.radians(20.0))
 TOLERANCES: tuple[Tolerance, ...] = (STRICT, MILD, LOOSE)
+#: Tolerance names in column order: the tolerance axis of every label array is this order.
+TOLERANCE_NAMES: tuple[str, ...] = tuple(t.name for t in TOLERANCES)
+
+
+def tolerance_column(name: str) -> int:
+    """Column of tolerance ``name`` in label arrays (``EpisodeResult.valid`` and the like)."""
+    if name not in TOLERANCE_NAMES:
+        raise ValueError(f"unknown tolerance {name!r}; tolerances: {', '.join(TOLERANCE_NAMES)}")
+    return TOLERANCE_NAMES.index(name)

@@ -11,45 +11,17 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from ambit_lab.control.config import Mode, WbikCfg
+from ambit_lab.control.hands import HandReferences, hand_references
 from ambit_lab.control.recruitment import anticipation_margin_s, recruitment_onset_s
-from ambit_lab.control.strategy import BodyRef, Strategy
+from ambit_lab.control.rollout import plan_reference
+from ambit_lab.control.simulation import RolloutCfg, Simulation
+from ambit_lab.control.strategy import Strategy
 from ambit_lab.control.tolerance import MILD, STRICT, TOLERANCES
-from ambit_lab.control.wbik import BodyState, HandsRef, WholeBodyIK
+from ambit_lab.control.wbik import BodyState
 from ambit_lab.model import Robot
-from ambit_lab.model.support import signed_margin
 from ambit_lab.tasks import Task
-
-FD_DT_S = 1e-4  # central-difference step for the target twists [s]
-
-
-@dataclass(frozen=True, kw_only=True)
-class HandReferences:
-    """World hand references over a time grid: poses (N, 2, 4, 4), twists (N, 2, 6)."""
-
-    t_s: np.ndarray
-    T_world_hand: np.ndarray
-    twist_world: np.ndarray
-
-    def at(self, k: int) -> HandsRef:
-        return HandsRef(self.T_world_hand[k], self.twist_world[k])
-
-
-def hand_references(robot: Robot, task: Task, t_s: np.ndarray, q0: np.ndarray) -> HandReferences:
-    """The task's world targets for the hands of ``q0``, with twists by central differences of
-    the (smooth, minimum-jerk) target poses."""
-    T0 = [robot.T_world_frame(q0, f) for f in robot.cfg.hand_frames]
-    T = np.stack(task.targets_world(T0[0], T0[1], t_s), axis=1)  # (N, 2, 4, 4)
-    Tp = np.stack(task.targets_world(T0[0], T0[1], t_s + FD_DT_S), axis=1)
-    Tm = np.stack(task.targets_world(T0[0], T0[1], t_s - FD_DT_S), axis=1)
-    tw = np.zeros((*T.shape[:2], 6))
-    tw[..., :3] = (Tp[..., :3, 3] - Tm[..., :3, 3]) / (2 * FD_DT_S)
-    for k in range(T.shape[0]):
-        for h in range(2):
-            tw[k, h, 3:] = pin.log3(Tp[k, h, :3, :3] @ Tm[k, h, :3, :3].T) / (2 * FD_DT_S)
-    return HandReferences(t_s=t_s, T_world_hand=T, twist_world=tw)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,7 +35,8 @@ class KinematicRun:
         err_rot_rad: hand orientation errors (N, 2) [rad].
         T_world_pelvis: pelvis poses (N, 4, 4).
         waist_rad: waist angles (N, 2) [rad].
-        com_margin_m: CoM projection margin to the shrunk support polygon (N,) [m].
+        com_shrunk_margin_m: CoM projection margin (N,) [m] to the support polygon shrunk by
+            the QP's ``com_shrink_m`` (> 0 inside).
         status: QP status per step (N - 1,): 1 solved, negative a fallback.
     """
 
@@ -74,7 +47,7 @@ class KinematicRun:
     err_rot_rad: np.ndarray
     T_world_pelvis: np.ndarray
     waist_rad: np.ndarray
-    com_margin_m: np.ndarray
+    com_shrunk_margin_m: np.ndarray
     status: np.ndarray
 
     def pelvis_speed_mps(self) -> np.ndarray:
@@ -105,7 +78,7 @@ class KinematicRun:
             "t_rec_s": t_rec,
             "peak_pelvis_speed_mps": float(self.pelvis_speed_mps().max(initial=0.0)),
             "peak_pelvis_accel_mps2": float(self.pelvis_accel_mps2().max(initial=0.0)),
-            "min_com_margin_m": float(self.com_margin_m.min()),
+            "min_com_shrunk_margin_m": float(self.com_shrunk_margin_m.min()),
             "qp_fallback_steps": int(np.sum(self.status < 1)),
         }
         for tol in TOLERANCES:
@@ -119,22 +92,6 @@ class KinematicRun:
         }
 
 
-def _hand_errors(robot: Robot, q: np.ndarray, ref: HandsRef) -> tuple[np.ndarray, np.ndarray]:
-    robot.forward(q)
-    ep, er = np.zeros(2), np.zeros(2)
-    for h, (frame, T_ref) in enumerate(zip(robot.cfg.hand_frames, ref.T_world_hand, strict=True)):
-        M = robot.pin_data.oMf[robot.frame_id(frame)]
-        ep[h] = np.linalg.norm(T_ref[:3, 3] - M.translation)
-        er[h] = np.linalg.norm(pin.log3(T_ref[:3, :3] @ M.rotation.T))
-    return ep, er
-
-
-def _body_state(ref: BodyRef, k: int) -> BodyState:
-    return BodyState(
-        ref.T_world_pelvis[k], ref.waist_rad[k], ref.twist_world[k], ref.waist_radps[k]
-    )
-
-
 def track(
     robot: Robot,
     task: Task,
@@ -146,7 +103,8 @@ def track(
     home: BodyState | None = None,
     hands: HandReferences | None = None,
 ) -> KinematicRun:
-    """Track a task kinematically with the diff-IK QP.
+    """Track a task kinematically with the diff-IK QP (a loop over the kinematic
+    :class:`~ambit_lab.control.simulation.Simulation`).
 
     Args:
         robot: the robot.
@@ -160,50 +118,25 @@ def track(
         hands: precomputed hand references on the task's control grid (reused across runs of
             the same task and initial configuration).
     """
-    ik = WholeBodyIK(robot, cfg)
-    dt = ik.cfg.dt_s
-    q = (robot.q_home if q0 is None else q0).copy()
-    ik.reset(q, home=home or ik.body_state(robot.q_home))
-    t = task.control_times_s(dt)
-    if hands is None:
-        hands = hand_references(robot, task, t, q)
-    body: BodyRef | None = None
-    if strategy is not None:
-        body = strategy.sample(np.append(t, t[-1] + dt))
-    elif mode in ("soft", "hard"):
+    wbik = cfg or WbikCfg()
+    sim = Simulation(robot, mode, executor="kinematic", cfg=RolloutCfg(wbik=wbik))
+    ref = plan_reference(strategy, task, wbik.dt_s)
+    if ref is None and mode in ("soft", "hard"):
         raise ValueError(f"mode {mode!r} needs a strategy")
-    frozen = ik.body_state(q)
-    n = len(t)
-    qs = np.zeros((n, robot.nq))
-    ep, er = np.zeros((n, 2)), np.zeros((n, 2))
-    com_margin = np.zeros(n)
-    status = np.ones(n - 1, dtype=int)
-    hull = robot.support_polygon(q)
-    for k in range(n):
-        qs[k] = q
-        ep[k], er[k] = _hand_errors(robot, q, hands.at(k))
-        com_margin[k] = signed_margin(robot.p_world_com(q)[:2], hull) - ik.cfg.com_margin_m
-        if k == n - 1:
-            break
-        if mode in ("hard", "arms_only"):
-            nxt = _body_state(body, k + 1) if body is not None else frozen
-            res = ik.step(q, hands.at(k), mode, body_next=nxt)
-        else:
-            res = ik.step(q, hands.at(k), mode, body=_body_state(body, k) if body else None)
-        q, status[k] = res.q_next, res.status
-    T_pelvis = np.tile(np.eye(4), (n, 1, 1))
-    T_pelvis[:, :3, 3] = qs[:, :3]
-    T_pelvis[:, :3, :3] = [pin.Quaternion(qq[3:7]).toRotationMatrix() for qq in qs]
+    sim.reset(task, hands=hands, q0=q0, home=home)
+    while not sim.done:
+        sim.step(ref)
+    rec = sim.record()
     return KinematicRun(
         mode=mode,
-        t_s=t,
-        q=qs,
-        err_pos_m=ep,
-        err_rot_rad=er,
-        T_world_pelvis=T_pelvis,
-        waist_rad=qs[:, ik.waist_q],
-        com_margin_m=com_margin,
-        status=status,
+        t_s=rec.t_s,
+        q=rec.q,
+        err_pos_m=rec.err_pos_m,
+        err_rot_rad=rec.err_rot_rad,
+        T_world_pelvis=rec.T_world_pelvis,
+        waist_rad=rec.q[:, robot.index.waist_q],
+        com_shrunk_margin_m=rec.com_support_margin_m - wbik.com_shrink_m,
+        status=rec.wbik_status[:-1],
     )
 
 
@@ -219,3 +152,13 @@ def frozen_body_t_sat_s(
 def tracks_within(run: KinematicRun, tol: Any = MILD) -> bool:
     """Whether both hands stayed within the tolerance at every step."""
     return bool(tol.within(run.err_pos_m, run.err_rot_rad).all())
+
+
+__all__ = [
+    "HandReferences",
+    "KinematicRun",
+    "frozen_body_t_sat_s",
+    "hand_references",
+    "track",
+    "tracks_within",
+]

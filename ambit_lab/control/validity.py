@@ -77,7 +77,10 @@ def criteria_common(record: RolloutRecord, robot: Robot) -> list[Criterion]:
     cum_share = np.cumsum(sat_steps) / n  # share of the episode's steps saturated so far
     out = [
         _per_step(
-            "com_inside_support", t, record.com_margin_m >= 0.0, float(record.com_margin_m.min())
+            "com_inside_support",
+            t,
+            record.com_support_margin_m >= 0.0,
+            float(record.com_support_margin_m.min()),
         ),
         _per_step("no_fall", t, ~record.fell, float(record.fell.any())),
         _per_step(
@@ -123,7 +126,7 @@ def validity_all(record: RolloutRecord, robot: Robot) -> dict[str, Validity]:
 def rollout_summary(record: RolloutRecord, robot: Robot, t_sat_s: float) -> dict[str, Any]:
     """JSON-ready figures of a rollout: validity per tolerance with the failing criteria, worst
     hand errors, t_sat, t_rec, anticipation margin, torque saturation share, wall times."""
-    waist_q = robot.index.pin_q[list(robot.index.groups["waist"])]
+    waist_q = robot.index.waist_q
     t_rec = recruitment_onset_s(record.t_s, record.T_world_pelvis, record.q[:, waist_q])
     kp = int(np.argmax(record.err_pos_m.max(axis=1)))
     kr = int(np.argmax(record.err_rot_rad.max(axis=1)))
@@ -149,6 +152,7 @@ def rollout_summary(record: RolloutRecord, robot: Robot, t_sat_s: float) -> dict
         "peak_torque_saturation_share": float(record.tau_saturated.mean(axis=0).max()),
         "fell": bool(record.fell.any()),
         "fall_time_s": record.meta.get("fall_time_s"),
+        "self_collision": record.meta.get("self_collision"),
         "wall_time_s": wall,
         "bare_physics_s": bare,
         "ratio_to_bare_physics": wall / bare if bare and math.isfinite(bare) else None,

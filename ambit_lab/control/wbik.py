@@ -101,8 +101,8 @@ class WholeBodyIK:
         self.leg_v = [idx.group_v("left_leg"), idx.group_v("right_leg")]
         self.waist_v = idx.group_v("waist")
         self.arm_v = idx.group_v("left_arm", "right_arm")
-        self.waist_q = idx.pin_q[list(idx.groups["waist"])]
-        self.arm_q = idx.pin_q[list(idx.groups["left_arm"]) + list(idx.groups["right_arm"])]
+        self.waist_q = idx.waist_q
+        self.arm_q = idx.arms_q
         self.foot_ids = [robot.frame_id(f.body) for f in robot.cfg.feet]
         self.hand_ids = [robot.frame_id(h) for h in robot.cfg.hand_frames]
         lo = self.model.lowerPositionLimit[7:] + self.cfg.joint_limit_margin_rad
@@ -153,7 +153,7 @@ class WholeBodyIK:
         self.home = home or self.body_state(q0)
         self.q_home_arms = self.robot.q_home[self.arm_q].copy()
         hull = self.robot.support_polygon(q0)
-        self._polygon = shrink(hull, self.cfg.com_margin_m)
+        self._polygon = shrink(hull, self.cfg.com_shrink_m)
 
     def body_state(self, q: np.ndarray) -> BodyState:
         """The pelvis pose and waist angles of ``q`` as a (zero-velocity) reference."""

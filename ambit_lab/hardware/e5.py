@@ -69,7 +69,7 @@ class E5Cfg:
         shard_seed: seed of the task shard.
         shard_count: episodes in the shard (the family order depends on it).
         episodes: episode index -> number of strategies to execute.
-        hw_com_margin_m: CoM margin the hardware candidates are planned with [m].
+        hw_com_shrink_m: support-polygon shrink the hardware candidates are planned with [m].
         hw_joint_limit_margin_rad: joint-limit margin they are planned with [rad].
         body_scales: scales of the hardware B1 body path for the extra strategies (hard mode).
         sim_seed: encoder-noise seed.
@@ -79,7 +79,7 @@ class E5Cfg:
     shard_seed: int = 0
     shard_count: int = 20
     episodes: dict[int, int] = field(default_factory=lambda: {10: 3, 5: 2})
-    hw_com_margin_m: float = 0.05
+    hw_com_shrink_m: float = 0.05
     hw_joint_limit_margin_rad: float = 0.2
     body_scales: tuple[float, ...] = (0.6, 1.2, 0.8)
     sim_seed: int = 0
@@ -88,7 +88,7 @@ class E5Cfg:
 def _candidates(robot: Robot, task: Task, cfg: E5Cfg) -> dict[str, RolloutRecord]:
     """Full-dynamics executions (torque QP in MuJoCo) of the candidate strategies."""
     hw = WbikCfg(
-        com_margin_m=cfg.hw_com_margin_m, joint_limit_margin_rad=cfg.hw_joint_limit_margin_rad
+        com_shrink_m=cfg.hw_com_shrink_m, joint_limit_margin_rad=cfg.hw_joint_limit_margin_rad
     )
     hw_roll = RolloutCfg(wbik=hw)
     base = track(robot, task, "b1", cfg=hw)

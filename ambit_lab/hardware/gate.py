@@ -62,7 +62,7 @@ class GateCfg:
 
     Attributes:
         com_margin_factor: the planner's CoM margin is inflated by this [-].
-        planner_com_margin_m: the planner's CoM margin [m] (``WbikCfg.com_margin_m``).
+        planner_com_shrink_m: the planner's CoM shrink distance [m] (``WbikCfg.com_shrink_m``).
         joint_range_shrink: share of each joint's range removed, half at each end [-].
         velocity_factor: velocity limits are scaled by this [-].
         torque_factor: torque limits are scaled by this [-].
@@ -75,7 +75,7 @@ class GateCfg:
     """
 
     com_margin_factor: float = 1.5
-    planner_com_margin_m: float = WbikCfg().com_margin_m
+    planner_com_shrink_m: float = WbikCfg().com_shrink_m
     joint_range_shrink: float = 0.10
     velocity_factor: float = 0.5
     torque_factor: float = 0.6
@@ -268,7 +268,7 @@ def gate_command(robot: Robot, cmd: CommandFile, cfg: GateCfg | None = None) -> 
     col.add("contact", None, torques.wrench_residual, residual_tol, "N|N m")
     hull = robot.support_polygon(robot.q_home)
     com_margin = np.array([signed_margin(robot.p_world_com(qf)[:2], hull) for qf in q_full])
-    required = cfg.com_margin_factor * cfg.planner_com_margin_m
+    required = cfg.com_margin_factor * cfg.planner_com_shrink_m
     col.add("balance", None, com_margin, required, "m", lower_is_worse=True)
     col.add("feet", None, closure, cfg.feet_closure_tol_m, "m")
 

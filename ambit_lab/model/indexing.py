@@ -42,6 +42,20 @@ class IndexMap:
         """pinocchio velocity indices of the joints of the given groups, in order."""
         return np.concatenate([self.pin_v[list(self.groups[g])] for g in groups])
 
+    def group_q(self, *groups: str) -> np.ndarray:
+        """pinocchio configuration indices of the joints of the given groups, in order."""
+        return np.concatenate([self.pin_q[list(self.groups[g])] for g in groups])
+
+    @property
+    def waist_q(self) -> np.ndarray:
+        """Configuration indices (2,) of the waist joints in q."""
+        return self.group_q("waist")
+
+    @property
+    def arms_q(self) -> np.ndarray:
+        """Configuration indices (10,) of the arm joints in q, left arm first."""
+        return self.group_q("left_arm", "right_arm")
+
 
 def build_index_map(cfg: RobotCfg, mj_model: mujoco.MjModel, pin_model: pin.Model) -> IndexMap:
     """Look every config joint up by name on both sides."""

@@ -3,12 +3,15 @@ plans and controls), with the index maps between them and kinematic helpers.
 
 State freshness: the helpers that take ``q`` recompute what they need on ``self.pin_data``
 (``forward`` runs forward kinematics and frame placements; Jacobians run
-``computeJointJacobians`` first). ``pin_data`` is scratch space: do not keep references to its
-arrays across calls.
+``computeJointJacobians`` first). ``pin_data`` is the calling thread's own scratch space (one
+Data per thread, so helpers called from several threads do not interfere): do not keep
+references to its arrays across calls. Components that compute every step (the diff-IK, the
+torque QP, the simulation) own their Data and never use it.
 """
 
 from __future__ import annotations
 
+import threading
 from functools import cached_property
 from pathlib import Path
 
@@ -49,7 +52,7 @@ class Robot:
         self.asset_dir = asset_dir
         self.spec, self.mj_model = compile_scene(cfg, asset_dir, options)
         self.pin_model = build_pinocchio_model(cfg, self.mj_model)
-        self.pin_data = self.pin_model.createData()
+        self._local = threading.local()
         self.index: IndexMap = build_index_map(cfg, self.mj_model, self.pin_model)
         self._frame_ids = {f.name: i for i, f in enumerate(self.pin_model.frames)}
 
@@ -57,6 +60,14 @@ class Robot:
         return (
             f"Robot({self.cfg.name!r}, nq={self.nq}, nv={self.nv}, assets={str(self.asset_dir)!r})"
         )
+
+    @property
+    def pin_data(self) -> pin.Data:
+        """Scratch pinocchio Data of the calling thread (created on first use)."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.pin_model.createData()
+        return data
 
     @property
     def name(self) -> str:

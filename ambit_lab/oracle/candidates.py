@@ -85,7 +85,7 @@ class Candidate(NamedTuple):
 def _home(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     q = robot.q_home
     R = pin.Quaternion(q[3:7]).toRotationMatrix()
-    waist = q[robot.index.pin_q[list(robot.index.groups["waist"])]]
+    waist = q[robot.index.waist_q]
     return q[:3].copy(), R, waist.copy()
 
 

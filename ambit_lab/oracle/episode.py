@@ -19,7 +19,7 @@ from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.recruitment import recruitment_onset_s
 from ambit_lab.control.rollout import RolloutCfg, rollout
 from ambit_lab.control.strategy import Strategy
-from ambit_lab.control.tolerance import LOOSE, TOLERANCES
+from ambit_lab.control.tolerance import LOOSE, tolerance_column
 from ambit_lab.control.track import frozen_body_t_sat_s, hand_references
 from ambit_lab.control.validity import validity_all
 from ambit_lab.model import Robot
@@ -96,7 +96,7 @@ class EpisodeResult:
 
     def mode_count(self, tolerance: str = "mild") -> int:
         """Distinct strategies (dedup representatives) among the valid candidates."""
-        return int(self.representatives[_tol_index(tolerance)].sum())
+        return int(self.representatives[tolerance_column(tolerance)].sum())
 
     def strategy(self, k: int) -> Strategy:
         """Candidate k as a :class:`Strategy`."""
@@ -108,13 +108,6 @@ class EpisodeResult:
             np.array(home["R_world_pelvis"]),
             np.array(home["waist_rad"]),
         )
-
-
-def _tol_index(name: str) -> int:
-    names = [t.name for t in TOLERANCES]
-    if name not in names:
-        raise ValueError(f"unknown tolerance {name!r}; tolerances: {', '.join(names)}")
-    return names.index(name)
 
 
 def _resample(t_src: np.ndarray, x: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
@@ -167,7 +160,7 @@ def run_episode(
         "planned_t_rec_s": np.zeros(K),
         "steps": np.zeros(K, dtype=int),
     }
-    waist_q = robot.index.pin_q[list(robot.index.groups["waist"])]
+    waist_q = robot.index.waist_q
     for k, cand in enumerate(cands):
         rec: RolloutRecord = rollout(
             robot,

@@ -8,6 +8,7 @@ from typing import Any
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from ambit_lab.control.tolerance import TOLERANCE_NAMES
 from ambit_lab.oracle.episode import EpisodeResult
 
 
@@ -65,7 +66,7 @@ def counts_figure(episodes: list[EpisodeResult]) -> go.Figure:
             "distinct strategies (modes) per solvable episode",
         ),
     )
-    for i, name in enumerate(("strict", "mild", "loose")):
+    for i, name in enumerate(TOLERANCE_NAMES):
         fig.add_trace(
             go.Histogram(x=[int(e.valid[:, i].sum()) for e in episodes], name=name, opacity=0.6),
             row=1,

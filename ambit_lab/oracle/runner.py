@@ -26,6 +26,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from ambit_lab.control.tolerance import tolerance_column
 from ambit_lab.model import Robot, load_robot
 from ambit_lab.oracle.dataset import (
     check_resumable,
@@ -166,7 +167,7 @@ def run_oracle(
         for episode, result in stream:
             write_episode(root, episode, result)
             computed.append(episode)
-            n_valid += int(result.valid[:, 1].sum())
+            n_valid += int(result.valid[:, tolerance_column("mild")].sum())
             n_cands += result.n_candidates
             minutes = (time.perf_counter() - t0) / 60.0
             bar.update(

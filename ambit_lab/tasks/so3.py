@@ -78,3 +78,26 @@ def quat_to_matrix(q: ArrayLike) -> FloatArray:
 def quat_angle_rad(q: ArrayLike) -> FloatArray:
     """Rotation angle (...,) in [0, pi] [rad] of unit quaternions (..., 4)."""
     return np.linalg.norm(quat_to_rotvec(q), axis=-1)
+
+
+def exp_so3(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of rotation vectors (..., 3) [rad] (Rodrigues:
+    ``I + a K + b K^2`` with ``a = sin(t)/t``, ``b = (1 - cos(t))/t^2``, written out per entry,
+    which is about twice as fast as batched 3 x 3 products)."""
+    r = np.asarray(r, dtype=float)
+    x, y, z = r[..., 0], r[..., 1], r[..., 2]
+    t2 = x * x + y * y + z * z  # theta^2 [rad^2]
+    small = t2 < 1e-8
+    t = np.sqrt(np.where(small, 1.0, t2))
+    a = np.where(small, 1.0 - t2 / 6.0, np.sin(t) / t)
+    b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(t)) / (t * t))
+    bxy, bxz, byz = b * x * y, b * x * z, b * y * z
+    ax, ay, az = a * x, a * y, a * z
+    R = np.empty((*r.shape[:-1], 3, 3))
+    R[..., 0, 0] = 1.0 - b * (y * y + z * z)
+    R[..., 1, 1] = 1.0 - b * (x * x + z * z)
+    R[..., 2, 2] = 1.0 - b * (x * x + y * y)
+    R[..., 0, 1], R[..., 1, 0] = bxy - az, bxy + az
+    R[..., 0, 2], R[..., 2, 0] = bxz + ay, bxz - ay
+    R[..., 1, 2], R[..., 2, 1] = byz - ax, byz + ax
+    return R

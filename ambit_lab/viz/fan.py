@@ -18,13 +18,13 @@ import numpy as np
 import viser
 
 from ambit_lab.control.strategy import Strategy
-from ambit_lab.control.tolerance import TOLERANCES
+from ambit_lab.control.tolerance import TOLERANCE_NAMES, tolerance_column
 from ambit_lab.oracle.candidates import FAMILIES
 from ambit_lab.oracle.episode import EpisodeResult
 from ambit_lab.planner import BodySamples, ConstraintSet, PelvisKeepOutBox, body_samples
 
 #: Tolerance names, in the order of ``EpisodeResult.valid``'s columns.
-TOLERANCE_NAMES: tuple[str, ...] = tuple(t.name for t in TOLERANCES)
+
 
 VALID_RGB = (40, 170, 80)  # valid at the chosen tolerance
 INVALID_RGB = (230, 130, 40)  # executed, but not valid at the chosen tolerance
@@ -33,11 +33,7 @@ VIOLATION_RGB = (220, 20, 30)  # the samples where a struck-out curve violates
 SELECTED_RGB = (30, 110, 255)  # the selected candidate
 
 
-def tolerance_index(name: str) -> int:
-    """Column of tolerance ``name`` in ``EpisodeResult.valid``."""
-    if name not in TOLERANCE_NAMES:
-        raise ValueError(f"unknown tolerance {name!r}; tolerances: {', '.join(TOLERANCE_NAMES)}")
-    return TOLERANCE_NAMES.index(name)
+tolerance_index = tolerance_column  # the workbench's name for it
 
 
 class FanCounts(NamedTuple):

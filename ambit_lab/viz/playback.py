@@ -63,7 +63,7 @@ class Execution:
     @classmethod
     def from_record(cls, rec: RolloutRecord, robot: Robot, label: str) -> Execution:
         """A rollout run here (its recruitment onset computed from the executed body)."""
-        waist = rec.q[:, robot.index.pin_q[list(robot.index.groups["waist"])]]
+        waist = rec.q[:, robot.index.waist_q]
         t_rec = recruitment_onset_s(rec.t_s, rec.T_world_pelvis, waist)
         return cls(
             t_s=np.asarray(rec.t_s, dtype=float),
@@ -100,13 +100,14 @@ class Series(NamedTuple):
     Attributes:
         t_s: times (E,) [s].
         err_pos_m: hand position errors (E, 2) [m] (left, right) against the task targets.
-        com_margin_m: CoM projection margin (E,) [m] to the initial support polygon (> 0 inside).
+        com_support_margin_m: CoM projection margin (E,) [m] to the initial support polygon
+            (> 0 inside).
         pelvis_speed_mps: pelvis linear speed (E,) [m/s].
     """
 
     t_s: np.ndarray
     err_pos_m: np.ndarray
-    com_margin_m: np.ndarray
+    com_support_margin_m: np.ndarray
     pelvis_speed_mps: np.ndarray
 
 
@@ -118,7 +119,7 @@ def execution_series(robot: Robot, task: Task, ex: Execution) -> Series:
         speed = np.linalg.norm(np.gradient(ex.q[:, :3], ex.t_s, axis=0), axis=1)
     if ex.record is not None:
         rec = ex.record
-        return Series(rec.t_s, rec.err_pos_m, rec.com_margin_m, speed)
+        return Series(rec.t_s, rec.err_pos_m, rec.com_support_margin_m, speed)
     q_home = robot.q_home
     T0 = [robot.T_world_frame(q_home, f) for f in robot.cfg.hand_frames]
     targets = np.stack(task.targets_world(T0[0], T0[1], ex.t_s), axis=1)  # (E, 2, 4, 4)
@@ -150,7 +151,9 @@ def execution_figure(
         )
     fig.add_hline(y=100 * tol.pos_m, line_dash="dash", line_color="grey", row=1, col=1)
     fig.add_trace(
-        go.Scatter(x=t, y=100 * series.com_margin_m, name="CoM margin [cm]", line_color="#2ca02c"),
+        go.Scatter(
+            x=t, y=100 * series.com_support_margin_m, name="CoM margin [cm]", line_color="#2ca02c"
+        ),
         row=2,
         col=1,
     )

@@ -110,7 +110,7 @@ def export_rollout_rrd(
                 f"errors/{side}_hand_rot_deg",
                 rr.Scalars(float(np.degrees(record.err_rot_rad[k, h]))),
             )
-        rec.log("balance/com_margin_m", rr.Scalars(float(record.com_margin_m[k])))
+        rec.log("balance/com_support_margin_m", rr.Scalars(float(record.com_support_margin_m[k])))
         for j, joint in enumerate(robot.cfg.joint_names):
             rec.log(f"torques/{joint}", rr.Scalars(float(record.tau_nm[k, j])))
     rec.save(str(path))

@@ -42,7 +42,7 @@ def test_track_json(tmp_path: Path) -> None:
         "t_rec_s",
         "peak_pelvis_speed_mps",
         "peak_pelvis_accel_mps2",
-        "min_com_margin_m",
+        "min_com_shrunk_margin_m",
     ):
         assert key in out
     assert out["peak_pelvis_speed_mps"] <= 0.15 + 1e-9

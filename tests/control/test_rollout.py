@@ -112,11 +112,31 @@ def test_unreachable_target_fails_only_the_hands(r1: Robot) -> None:
 
 def test_hands_into_the_thighs_collide(r1: Robot) -> None:
     """Hands driven down and inward into the thighs make robot-robot contacts: self-collision
-    fails (the diff-IK has no collision avoidance)."""
+    fails (the diff-IK has no collision avoidance), and the record names the bodies that
+    touched: first a shoulder against the torso (a fraction of a millimetre), then each wrist
+    against its knee."""
     rec = rollout(r1, _move([0.0, -0.1, -0.3], [0.0, 0.1, -0.3]), "b1")
     v = validity(rec, r1, MILD)
     assert rec.self_collisions.max() > 0
     assert "no_self_collision" in v.failed
+    report = rec.meta["self_collision"]
+    first = report["first"]
+    assert first["t_s"] == pytest.approx(rec.t_s[np.argmax(rec.self_collisions > 0)])
+    pairs = {tuple(p["bodies"]) for p in report["pairs"]}
+    assert tuple(first["bodies"]) in pairs
+    assert {
+        ("left_knee_link", "left_wrist_roll_link"),
+        ("right_knee_link", "right_wrist_roll_link"),
+    } <= pairs
+    for p in report["pairs"]:
+        assert 0 < p["steps"] <= int((rec.self_collisions > 0).sum())
+        assert p["max_depth_m"] > 0
+
+
+def test_standing_has_no_self_collision_report(standing: RolloutRecord) -> None:
+    """A run without robot-robot contact records no colliding bodies."""
+    assert standing.self_collisions.max() == 0
+    assert standing.meta["self_collision"] is None
 
 
 def test_heavy_payload_saturates_torques(r1: Robot, reach_task: Task) -> None:
@@ -131,7 +151,7 @@ def test_heavy_payload_saturates_torques(r1: Robot, reach_task: Task) -> None:
 @pytest.mark.parametrize(
     ("field", "value", "criterion"),
     [
-        ("com_margin_m", -0.01, "com_inside_support"),
+        ("com_support_margin_m", -0.01, "com_inside_support"),
         ("foot_disp_m", 0.025, "no_slip"),
         ("fell", True, "no_fall"),
         ("self_collisions", 1, "no_self_collision"),

@@ -39,7 +39,7 @@ def test_com_inside_shrunk_polygon(b1_runs: list[KinematicRun]) -> None:
     """The CoM projection stays inside the support polygon shrunk by 3 cm (to 0.1 mm, the
     linearisation error of one step)."""
     for run in b1_runs:
-        assert run.com_margin_m.min() >= -1e-4
+        assert run.com_shrunk_margin_m.min() >= -1e-4
 
 
 def test_feet_do_not_move(r1: Robot, b1_runs: list[KinematicRun]) -> None:
@@ -179,5 +179,5 @@ def test_com_margin_matches_definition(r1: Robot, b1_runs: list[KinematicRun]) -
     run = b1_runs[0]
     hull = r1.support_polygon(run.q[0])
     k = len(run.t_s) // 2
-    expected = signed_margin(r1.p_world_com(run.q[k])[:2], hull) - CFG.com_margin_m
-    assert run.com_margin_m[k] == pytest.approx(expected)
+    expected = signed_margin(r1.p_world_com(run.q[k])[:2], hull) - CFG.com_shrink_m
+    assert run.com_shrunk_margin_m[k] == pytest.approx(expected)

@@ -22,7 +22,7 @@ def sealed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("hw") / "ep10.json"
     res = runner.invoke(
         app,
-        ["seal", "--episode", "10", "--com-margin-m", "0.05", "--joint-limit-margin-rad", "0.2",
+        ["seal", "--episode", "10", "--com-shrink-m", "0.05", "--joint-limit-margin-rad", "0.2",
          "--strategy-name", "b1-safe", "--out", str(out)],
     )  # fmt: skip
     assert res.exit_code == 0, res.output
