@@ -22,6 +22,10 @@ def run(
     out: Annotated[Path, typer.Option("--out", help="Dataset folder (created, or resumed).")],
     robot: Annotated[str, typer.Option("--robot", help="Robot name; must match the shard.")] = "r1",
     episodes: Annotated[int | None, typer.Option("--episodes", help="First N episodes.")] = None,
+    only: Annotated[
+        str | None,
+        typer.Option("--only", help="Only these episode indices, comma-separated (e.g. 0,5,7)."),
+    ] = None,
     executor: Annotated[Literal["local", "ray"], typer.Option("--executor")] = "local",
     workers: Annotated[int | None, typer.Option("--workers", help="Local processes.")] = None,
     address: Annotated[str | None, typer.Option("--address", help="Ray cluster address.")] = None,
@@ -47,6 +51,15 @@ def run(
     if tasks.robot != robot:
         fail(f"the shard is for robot {tasks.robot!r}, not {robot!r}")
     n = len(tasks) if episodes is None else min(episodes, len(tasks))
+    chosen = list(range(n))
+    if only is not None:
+        try:
+            chosen = sorted({int(e) for e in only.split(",") if e.strip()})
+        except ValueError:
+            fail(f"--only {only!r}: expected comma-separated episode indices, e.g. 0,5,7")
+        bad = [e for e in chosen if not 0 <= e < len(tasks)]
+        if bad:
+            fail(f"--only: episodes {bad} are outside the shard's 0..{len(tasks) - 1}")
     cand = (
         CandidateCfg()
         if candidates == "full"
@@ -56,7 +69,7 @@ def run(
         report = run_oracle(
             tasks,
             out,
-            episodes=list(range(n)),
+            episodes=chosen,
             seed=seed,
             cfg=OracleCfg(candidates=cand),
             executor=executor,

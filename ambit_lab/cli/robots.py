@@ -104,12 +104,20 @@ def robot_info(name: str) -> dict[str, Any]:
 def info(
     name: Annotated[str, typer.Argument(help="Robot name (see `ambit robots list`).")],
     as_json: JsonFlag = False,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Also write the info, with provenance, as JSON.")
+    ] = None,
 ) -> None:
-    """Joints in order with limits, mass, pelvis height at home, hand frames, sole corners."""
+    """Joints in order with limits and gains (each with its source), mass, pelvis height at
+    home, hand frames, sole corners."""
     try:
         data = robot_info(name)
     except ModelError as err:
         fail(err)
+    if out is not None:
+        from ambit_lab.provenance import write_json_with_provenance
+
+        write_json_with_provenance(out, data)
     if as_json:
         print_json(data)
         return
