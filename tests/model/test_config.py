@@ -71,7 +71,7 @@ def test_torque_limits_are_the_joints_actuatorfrcrange(robot: Robot) -> None:
         limit = effort[j.name]
         assert limit is not None
         if robot.name == "r1":  # the G1's URDF efforts differ from its MJCF on the ankles
-            assert j.tau_max_nm == pytest.approx(float(limit.get("effort"))), j.name
+            assert j.tau_max_nm == pytest.approx(float(limit.get("effort", "nan"))), j.name
         assert j.tau_source and j.gain_source, j.name
 
 
