@@ -12,7 +12,7 @@ LAYERS = [
     "tasks",
     "control",
     "oracle",
-    "strategy",
+    "codec",
     "learn",
     "planner",
     "experiments",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ambit_lab.cli import control, hardware, oracle, robots, tasks
+from ambit_lab.cli import control, hardware, learn, oracle, robots, tasks
 from ambit_lab.cli.app import app_cmd
 
 app = typer.Typer(
@@ -20,6 +20,8 @@ app.add_typer(hardware.app, name="hw")
 app.command("app")(app_cmd)
 app.command("track")(control.track_cmd)
 app.command("rollout")(control.rollout_cmd)
+app.command("train")(learn.train_cmd)
+app.command("sample")(learn.sample_cmd)
 
 
 if __name__ == "__main__":
