@@ -10,8 +10,9 @@ from ambit_lab.codec.condition import (
 )
 from ambit_lab.codec.dct import N_COEFFS, DctCfg, DctCodec, dct_basis
 from ambit_lab.codec.exceptions import CodecError, CodecInputError
-from ambit_lab.codec.home import HomeFrame, log_so3
+from ambit_lab.codec.home import HomeFrame
 from ambit_lab.codec.normalizer import Normalizer, NormalizerCfg
+from ambit_lab.codec.so3 import log_so3, quat_from_matrix, rotvec_angle_between
 from ambit_lab.codec.strategy import (
     STRATEGY_COORDS,
     RoundTripErrors,
@@ -50,7 +51,9 @@ __all__ = [
     "dct_basis",
     "hand_trajectory",
     "log_so3",
+    "quat_from_matrix",
     "replan_times",
+    "rotvec_angle_between",
     "roundtrip_errors",
     "sample_errors",
     "window_start",

@@ -21,7 +21,8 @@ import numpy as np
 
 from ambit_lab.codec.dct import DctCfg, DctCodec
 from ambit_lab.codec.exceptions import CodecInputError
-from ambit_lab.codec.home import HomeFrame, log_so3
+from ambit_lab.codec.home import HomeFrame
+from ambit_lab.codec.so3 import log_so3
 from ambit_lab.codec.windows import WINDOW_DT_S, window_times
 from ambit_lab.tasks import Task
 

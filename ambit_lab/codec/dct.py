@@ -2,9 +2,9 @@
 
 A window of N samples (N >= ``n_coeffs``) of D coordinates becomes D x ``n_coeffs``
 coefficients: the first ``n_coeffs`` of the orthonormal DCT-II of each coordinate
-(``scipy.fft.dct(..., type=2, norm="ortho")``). The inverse pads the missing coefficients with
-zeros and applies the orthonormal DCT-III, which is the least-squares reconstruction from the
-kept coefficients. Both directions are one matrix product with a cached basis, so a batch of K
+(``scipy.fft.dct(..., type=2, norm="ortho")``, with the basis written in closed form). The
+inverse pads the missing coefficients with zeros and applies the orthonormal DCT-III, which is
+the least-squares reconstruction from the kept coefficients. Both directions are one matrix product with a cached basis, so a batch of K
 windows decodes in one call (vectorised over any leading axes).
 
 Layout: coefficients of D coordinates are stored coordinate-major, ``(..., D * n_coeffs)`` with
@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import scipy.fft
 
 from ambit_lab.codec.exceptions import CodecInputError
 
@@ -37,8 +36,13 @@ def dct_basis(n_samples: int, n_coeffs: int = N_COEFFS) -> np.ndarray:
         raise CodecInputError(
             "n_samples", f"{n_samples} samples cannot carry {n_coeffs} DCT coefficients"
         )
-    B = scipy.fft.dct(np.eye(n_samples), type=2, norm="ortho", axis=0)[:n_coeffs]
-    B = np.ascontiguousarray(B)
+    # closed form of scipy.fft.dct(np.eye(N), type=2, norm="ortho", axis=0)[:n_coeffs] (the
+    # tests check the two agree); written out because importing scipy.fft costs ~0.3 s of the
+    # sampler's cold start
+    k = np.arange(n_coeffs)[:, None]
+    n = np.arange(n_samples)[None, :]
+    B = np.sqrt(2.0 / n_samples) * np.cos(np.pi * k * (2 * n + 1) / (2 * n_samples))
+    B[0] /= np.sqrt(2.0)
     B.setflags(write=False)
     return B
 

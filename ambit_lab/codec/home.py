@@ -9,20 +9,16 @@ so that sampling needs no robot model (no MuJoCo, no pinocchio compilation).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ambit_lab.codec.exceptions import CodecInputError
-from ambit_lab.model import Robot
+from ambit_lab.codec.so3 import quat_from_matrix
+from ambit_lab.tasks.so3 import quat_conj, quat_mul, quat_to_matrix, quat_to_rotvec
 
-
-def log_so3(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors (..., 3) [rad] of rotation matrices (..., 3, 3)."""
-    R = np.asarray(R, dtype=float)
-    flat = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec()
-    return flat.reshape(*R.shape[:-2], 3)
+if TYPE_CHECKING:  # the robot model is needed only to build a home frame, not to use one
+    from ambit_lab.model import Robot
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -68,7 +64,7 @@ class HomeFrame:
         return cls(
             robot=robot.name,
             p_world_pelvis_home_m=q[:3],
-            R_world_pelvis_home=Rotation.from_quat(q[3:7]).as_matrix(),
+            R_world_pelvis_home=quat_to_matrix(q[[6, 3, 4, 5]]),
             waist_home_rad=q[waist_q],
             T_world_hand0=np.stack([robot.T_world_frame(q, f) for f in robot.cfg.hand_frames]),
             waist_q_index=(int(waist_q[0]), int(waist_q[1])),
@@ -83,8 +79,9 @@ class HomeFrame:
         flat = q.reshape(-1, q.shape[-1])
         dev = np.empty((len(flat), 8))
         dev[:, :3] = flat[:, :3] - self.p_world_pelvis_home_m
-        R = Rotation.from_quat(flat[:, 3:7]).as_matrix()
-        dev[:, 3:6] = log_so3(R @ self.R_world_pelvis_home.T)
+        q_wxyz = flat[:, [6, 3, 4, 5]]  # pinocchio stores (x, y, z, w)
+        q_home = quat_from_matrix(self.R_world_pelvis_home)
+        dev[:, 3:6] = quat_to_rotvec(quat_mul(q_wxyz, quat_conj(q_home)))
         dev[:, 6:8] = flat[:, list(self.waist_q_index)] - self.waist_home_rad
         return dev.reshape(*lead, 8)
 

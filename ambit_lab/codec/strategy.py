@@ -13,11 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ambit_lab.codec.dct import DctCfg, DctCodec
 from ambit_lab.codec.exceptions import CodecInputError
 from ambit_lab.codec.home import HomeFrame
+from ambit_lab.codec.so3 import rotvec_angle_between
 from ambit_lab.control.strategy import N_COORDS, Strategy
 
 STRATEGY_COORDS = N_COORDS  # pelvis position 3 + rotation vector 3 + waist 2
@@ -111,9 +111,7 @@ def sample_errors(z_true: np.ndarray, z_hat: np.ndarray) -> np.ndarray:
     """Per-sample errors (..., 3) between deviation windows (..., N, 8): pelvis position [m],
     pelvis rotation angle of ``exp(r_hat) exp(r)^T`` [rad], largest waist error [rad]."""
     dp = np.linalg.norm(z_hat[..., :3] - z_true[..., :3], axis=-1)
-    r_true = Rotation.from_rotvec(z_true[..., 3:6].reshape(-1, 3))
-    r_hat = Rotation.from_rotvec(z_hat[..., 3:6].reshape(-1, 3))
-    dr = (r_hat * r_true.inv()).magnitude().reshape(dp.shape)
+    dr = rotvec_angle_between(z_hat[..., 3:6], z_true[..., 3:6])
     dw = np.abs(z_hat[..., 6:8] - z_true[..., 6:8]).max(axis=-1)
     return np.stack([dp, dr, dw], axis=-1)
 

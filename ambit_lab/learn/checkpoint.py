@@ -34,9 +34,9 @@ from ambit_lab.codec import (
     WindowCfg,
 )
 from ambit_lab.learn.base import StrategyModel
-from ambit_lab.learn.dataset import Split
 from ambit_lab.learn.exceptions import CheckpointError, CheckpointMismatchError
 from ambit_lab.learn.models import MODEL_KINDS, build_model
+from ambit_lab.learn.split import Split
 
 CHECKPOINT_SCHEMA = 1
 _KEYS = (

@@ -20,7 +20,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -38,9 +38,11 @@ from ambit_lab.codec import (
 )
 from ambit_lab.control.tolerance import TOLERANCES
 from ambit_lab.learn.exceptions import TrainingDataError
-from ambit_lab.oracle.dataset import done_episodes, read_episode, read_manifest
-from ambit_lab.oracle.episode import EpisodeResult
+from ambit_lab.learn.split import Split, split_episodes
 from ambit_lab.tasks import Shard, Task, task_from_dict
+
+if TYPE_CHECKING:
+    from ambit_lab.oracle.episode import EpisodeResult
 
 ToleranceName = Literal["strict", "mild", "loose"]
 SPLITS = ("train", "val", "test")
@@ -86,61 +88,6 @@ class DatasetCfg:
             "split_fractions": list(self.split_fractions),
             "split_seed": self.split_seed,
         }
-
-
-@dataclass(frozen=True, kw_only=True)
-class Split:
-    """Episode indices of each split (sorted), and the seed that drew them."""
-
-    train: tuple[int, ...]
-    val: tuple[int, ...]
-    test: tuple[int, ...]
-    seed: int
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "train": list(self.train),
-            "val": list(self.val),
-            "test": list(self.test),
-            "seed": self.seed,
-        }
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> Split:
-        return cls(
-            train=tuple(int(i) for i in d["train"]),
-            val=tuple(int(i) for i in d["val"]),
-            test=tuple(int(i) for i in d["test"]),
-            seed=int(d["seed"]),
-        )
-
-
-def split_episodes(
-    episodes: Sequence[int], fractions: tuple[float, float, float] = (0.8, 0.1, 0.1), seed: int = 0
-) -> Split:
-    """Shuffle episode indices with ``seed`` and cut them into train / val / test.
-
-    Validation and test each get at least one episode when there are three or more episodes
-    and their share is positive; train gets the rest. The result depends only on the set of
-    indices, the fractions and the seed (not on their order).
-    """
-    eps = np.array(sorted(set(int(e) for e in episodes)), dtype=int)
-    n = len(eps)
-    perm = eps[np.random.default_rng(seed).permutation(n)]
-    n_val = round(fractions[1] * n)
-    n_test = round(fractions[2] * n)
-    if n >= 3:
-        n_val = max(n_val, 1 if fractions[1] > 0 else 0)
-        n_test = max(n_test, 1 if fractions[2] > 0 else 0)
-    n_val, n_test = min(n_val, n), min(n_test, max(n - n_val, 0))
-    n_train = n - n_val - n_test
-    parts = np.split(perm, [n_train, n_train + n_val])
-    return Split(
-        train=tuple(sorted(parts[0].tolist())),
-        val=tuple(sorted(parts[1].tolist())),
-        test=tuple(sorted(parts[2].tolist())),
-        seed=seed,
-    )
 
 
 @dataclass(kw_only=True, eq=False)
@@ -283,6 +230,8 @@ def build_dataset(
     Raises:
         TrainingDataError: another robot, another shard, no solvable episode.
     """
+    from ambit_lab.oracle.dataset import done_episodes, read_episode, read_manifest
+
     cfg = cfg or DatasetCfg()
     root = Path(data_dir)
     manifest = read_manifest(root)
@@ -353,6 +302,8 @@ def oracle_strategy_windows(
 ) -> list[np.ndarray]:
     """Strategy windows (N_i, 8) of every candidate valid at ``tolerance`` at every replan
     time (for the codec's round-trip figures)."""
+    from ambit_lab.oracle.dataset import done_episodes, read_episode
+
     ti = _tol_index(tolerance)
     out = []
     for path in done_episodes(Path(data_dir)).values():
@@ -385,6 +336,7 @@ def find_shard(
     (each episode file stores its task, so training still works; regenerate the shard with
     ``ambit tasks make`` to check it). A shard whose hash differs from the manifest's raises
     :class:`TrainingDataError`."""
+    from ambit_lab.oracle.dataset import read_manifest
     from ambit_lab.tasks import read_shard
 
     root = Path(data_dir)

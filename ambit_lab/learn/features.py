@@ -8,7 +8,8 @@ excursions, peak pelvis speed, recruitment onset).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from ambit_lab.codec.so3 import rotvec_angle_between
 
 #: Recruitment thresholds (DESIGN.md, t_rec): pelvis 2 cm or 3 deg, waist 3 deg from t0.
 ONSET_POS_M = 0.02
@@ -39,18 +40,11 @@ def strategy_features(z_dev: np.ndarray, dt_s: float, t0_s: float = 0.0) -> dict
     z = np.asarray(z_dev, dtype=float)
     K, N, _ = z.shape
     dp = np.linalg.norm(z[..., :3], axis=-1)
-    rot = Rotation.from_rotvec(z[..., 3:6].reshape(-1, 3)).magnitude().reshape(K, N)
+    rot = np.linalg.norm(z[..., 3:6], axis=-1)
     speed = np.linalg.norm(np.diff(z[..., :3], axis=1), axis=-1) / dt_s
     # recruitment onset relative to the window's first sample
     rel_p = np.linalg.norm(z[..., :3] - z[:, :1, :3], axis=-1)
-    rel_r = (
-        (
-            Rotation.from_rotvec(z[..., 3:6].reshape(-1, 3))
-            * Rotation.from_rotvec(np.repeat(z[:, :1, 3:6], N, axis=1).reshape(-1, 3)).inv()
-        )
-        .magnitude()
-        .reshape(K, N)
-    )
+    rel_r = rotvec_angle_between(z[..., 3:6], np.broadcast_to(z[:, :1, 3:6], z[..., 3:6].shape))
     rel_w = np.abs(z[..., 6:8] - z[:, :1, 6:8]).max(axis=-1)
     moved = (rel_p > ONSET_POS_M) | (rel_r > ONSET_ROT_RAD) | (rel_w > ONSET_WAIST_RAD)
     first = np.argmax(moved, axis=1)
