@@ -4,8 +4,9 @@ A window of N samples (N >= ``n_coeffs``) of D coordinates becomes D x ``n_coeff
 coefficients: the first ``n_coeffs`` of the orthonormal DCT-II of each coordinate
 (``scipy.fft.dct(..., type=2, norm="ortho")``, with the basis written in closed form). The
 inverse pads the missing coefficients with zeros and applies the orthonormal DCT-III, which is
-the least-squares reconstruction from the kept coefficients. Both directions are one matrix product with a cached basis, so a batch of K
-windows decodes in one call (vectorised over any leading axes).
+the least-squares reconstruction from the kept coefficients. Both directions are one matrix
+product with a cached basis, so a batch of K windows decodes in one call (vectorised over any
+leading axes).
 
 Layout: coefficients of D coordinates are stored coordinate-major, ``(..., D * n_coeffs)`` with
 index ``d * n_coeffs + k`` (coordinate d, frequency k).
