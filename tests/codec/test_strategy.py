@@ -1,0 +1,65 @@
+"""The strategy codec on real oracle strategies: round trip, the Strategy it decodes to, and
+that the diff-IK QP follows a decoded strategy in every mode."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ambit_lab.codec import HomeFrame, StrategyCodec, roundtrip_errors, sample_errors
+from ambit_lab.control.track import track
+from ambit_lab.model import Robot
+from ambit_lab.oracle.episode import EpisodeResult
+from ambit_lab.tasks import task_from_dict
+
+
+def _valid(ep: EpisodeResult) -> np.ndarray:
+    return np.flatnonzero(ep.valid[:, 1])
+
+
+def test_round_trip_on_oracle_strategy_is_within_a_few_mm(demo_episode: EpisodeResult) -> None:
+    """A valid oracle strategy survives 16 DCT coefficients: worst sample within 5 mm, 1 deg
+    (pelvis) and 1 deg (waist)."""
+    codec = StrategyCodec()
+    for k in _valid(demo_episode)[:5]:
+        z = demo_episode.z_dev[k]
+        e = sample_errors(z, codec.decode(codec.encode(z), len(z)))
+        assert e[:, 0].max() < 5e-3
+        assert np.degrees(e[:, 1].max()) < 1.0
+        assert np.degrees(e[:, 2].max()) < 1.0
+
+
+def test_roundtrip_errors_reports_mm_and_degrees(demo_episode: EpisodeResult) -> None:
+    """The round-trip report pools samples and windows, in mm and degrees."""
+    windows = [demo_episode.z_dev[k] for k in _valid(demo_episode)]
+    rep = roundtrip_errors(windows)
+    assert rep.n_windows == len(windows)
+    assert rep.n_samples == sum(len(w) for w in windows)
+    assert 0 <= rep.pelvis_pos_mm["median"] <= rep.pelvis_pos_mm["p95"] <= 5.0
+    assert rep.worst_per_window["pelvis_pos_mm"]["max"] == pytest.approx(
+        rep.pelvis_pos_mm["max"]
+    )
+
+
+def test_code_has_128_numbers(demo_episode: EpisodeResult) -> None:
+    """8 coordinates x 16 coefficients, for a whole batch at once."""
+    codes = StrategyCodec().encode(demo_episode.z_dev[:4])
+    assert codes.shape == (4, 128)
+
+
+@pytest.mark.slow
+def test_decoded_strategy_is_followed_by_the_qp_in_every_mode(
+    r1: Robot, r1_home: HomeFrame, demo_episode: EpisodeResult
+) -> None:
+    """The diff-IK QP accepts a decoded strategy in soft, hard and arms-only mode: every step
+    solves (status 1) and the states stay finite."""
+    codec = StrategyCodec()
+    k = _valid(demo_episode)[3]
+    z = codec.decode(codec.encode(demo_episode.z_dev[k]), len(demo_episode.t_s))
+    (strategy,) = codec.to_strategies(z[None], demo_episode.t_s, r1_home)
+    task = task_from_dict(demo_episode.meta["task"])
+    for mode in ("soft", "hard", "arms_only"):
+        run = track(r1, task, mode, strategy=strategy)
+        assert np.all(run.status == 1), mode
+        assert np.all(np.isfinite(run.q)), mode
+        assert np.all(np.isfinite(run.err_pos_m)), mode
