@@ -15,15 +15,11 @@ def test_home_configuration_has_zero_deviation(r1: Robot, r1_home: HomeFrame) ->
     np.testing.assert_allclose(r1_home.body_deviation(r1.q_home), 0.0, atol=1e-12)
 
 
-def test_executed_start_matches_the_plan(
-    r1_home: HomeFrame, demo_episode: EpisodeResult
-) -> None:
+def test_executed_start_matches_the_plan(r1_home: HomeFrame, demo_episode: EpisodeResult) -> None:
     """An executed configuration converts to the strategy coordinates the plan uses: at t = 0
     the executed state is (almost) the plan's start."""
     q0 = demo_episode.exec_q[:, 0].astype(float)
-    np.testing.assert_allclose(
-        r1_home.body_deviation(q0), demo_episode.z_dev[:, 0], atol=5e-3
-    )
+    np.testing.assert_allclose(r1_home.body_deviation(q0), demo_episode.z_dev[:, 0], atol=5e-3)
 
 
 def test_so3_helpers_match_scipy() -> None:

@@ -36,9 +36,7 @@ def test_roundtrip_errors_reports_mm_and_degrees(demo_episode: EpisodeResult) ->
     assert rep.n_windows == len(windows)
     assert rep.n_samples == sum(len(w) for w in windows)
     assert 0 <= rep.pelvis_pos_mm["median"] <= rep.pelvis_pos_mm["p95"] <= 5.0
-    assert rep.worst_per_window["pelvis_pos_mm"]["max"] == pytest.approx(
-        rep.pelvis_pos_mm["max"]
-    )
+    assert rep.worst_per_window["pelvis_pos_mm"]["max"] == pytest.approx(rep.pelvis_pos_mm["max"])
 
 
 def test_code_has_128_numbers(demo_episode: EpisodeResult) -> None:

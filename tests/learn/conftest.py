@@ -48,3 +48,17 @@ def sample_error(model: torch.nn.Module, x: np.ndarray, c: np.ndarray, k: int = 
     with torch.no_grad():
         s = model.sample(torch.tensor(c), k, torch.Generator().manual_seed(0))  # type: ignore[operator]
     return float(((s - torch.tensor(x)[:, None]) ** 2).mean())
+
+
+@pytest.fixture(scope="session")
+def small_ckpt(demo_dataset: StrategyDataset, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A small CVAE trained for 2 epochs on the demo data, written to a file."""
+    from ambit_lab.learn import TrainCfg, save_checkpoint, train_on_dataset
+
+    ckpt, _ = train_on_dataset(
+        demo_dataset,
+        "cvae",
+        model_cfg={"hidden": 32, "layers": 1},
+        cfg=TrainCfg(max_epochs=2, batch_size=512),
+    )
+    return save_checkpoint(ckpt, tmp_path_factory.mktemp("ckpt") / "cvae.pt")

@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from ambit_lab.codec import ConditionCfg, HomeFrame, replan_times
-from ambit_lab.learn import DatasetCfg, StrategyDataset, TrainingDataError, build_dataset, find_shard
+from ambit_lab.learn import (
+    DatasetCfg,
+    StrategyDataset,
+    TrainingDataError,
+    build_dataset,
+    find_shard,
+)
 from ambit_lab.oracle.dataset import read_episode, read_manifest
 from ambit_lab.tasks import make_shard, shard_spec, write_shard
 from tests.learn.conftest import DEMO
