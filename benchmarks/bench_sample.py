@@ -6,8 +6,10 @@ reach of 4 s at t0 = 0 (81 samples per plan):
 - ``ms_16_samples_median``: draw 16 codes under a fixed condition and decode them to deviation
   windows (16, 81, 8) (normalisation undone, one DCT matrix product). Goal: at most 2 ms.
 - ``condition_ms_median``: build the condition of the task (hand targets, their DCT).
-- ``strategies_ms_median``: turn the 16 decoded windows into ``Strategy`` objects (a cubic
-  spline each), for the consumers that need them.
+- ``strategies_ms_median``: turn the 16 decoded windows into ``Strategy`` objects (their
+  cubic splines fitted as one batch), for the consumers that need them.
+- ``ms_16_samples_to_strategies_median``: both of the above in one call (sample, decode,
+  ``Strategy`` objects).
 
     .venv/bin/python benchmarks/bench_sample.py [--json] [--repeats N] [--ckpt PATH]
 """
@@ -64,10 +66,16 @@ def main() -> None:
         state["seed"] += 1
         sampler.decode(sampler.sample_codes(c, K, state["seed"]), n)
 
+    def sample_to_strategies() -> None:
+        state["seed"] += 1
+        z = sampler.decode(sampler.sample_codes(c, K, state["seed"]), n)
+        sampler.strategy_codec.to_strategies(z, batch.t_s, sampler.home)
+
     batch = sampler.sample(task, K)
     t_sample = time_calls(sample_and_decode, args.repeats)
+    t_full = time_calls(sample_to_strategies, args.repeats)
     t_cond = time_calls(lambda: sampler.condition(task), args.repeats)
-    t_strat = time_calls(lambda: sampler.strategies(batch), max(args.repeats // 5, 20))
+    t_strat = time_calls(lambda: sampler.strategies(batch), args.repeats)
     figures = {
         "checkpoint": str(args.ckpt),
         "kind": sampler.ckpt.kind,
@@ -77,6 +85,7 @@ def main() -> None:
         "ms_16_samples_p99": t_sample["p99_us"] / 1e3,
         "condition_ms_median": _ms(t_cond),
         "strategies_ms_median": _ms(t_strat),
+        "ms_16_samples_to_strategies_median": _ms(t_full),
         "goal_ms_16_samples": 2.0,
         "threads": torch.get_num_threads(),
         "provenance": provenance(),
@@ -88,6 +97,7 @@ def main() -> None:
     print(f"  sample + decode   median {figures['ms_16_samples_median']:.3f} ms (goal <= 2 ms)")
     print(f"  condition         median {figures['condition_ms_median']:.3f} ms")
     print(f"  16 Strategy objs  median {figures['strategies_ms_median']:.3f} ms")
+    print(f"  all three         median {figures['ms_16_samples_to_strategies_median']:.3f} ms")
 
 
 if __name__ == "__main__":

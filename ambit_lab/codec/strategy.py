@@ -10,9 +10,11 @@ spline each) is a separate, optional step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import lru_cache
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from ambit_lab.codec.dct import DctCfg, DctCodec
 from ambit_lab.codec.exceptions import CodecInputError
@@ -21,6 +23,46 @@ from ambit_lab.codec.so3 import rotvec_angle_between
 from ambit_lab.control.strategy import N_COORDS, Strategy
 
 STRATEGY_COORDS = N_COORDS  # pelvis position 3 + rotation vector 3 + waist 2
+#: The fields of :class:`Strategy` the batched constructor fills (it falls back to the regular
+#: constructor if Strategy ever gains or loses one).
+_STRATEGY_FIELDS = {
+    "t_s",
+    "z_dev",
+    "p_world_pelvis_home_m",
+    "R_world_pelvis_home",
+    "waist_home_rad",
+}
+
+
+@lru_cache(maxsize=64)
+def _natural_spline_operator(n: int) -> np.ndarray:
+    """S (n, n): the second derivatives of the natural cubic spline through n samples y on a
+    grid of unit spacing are ``S @ y`` (zero at both ends; divide by h^2 for spacing h)."""
+    S = np.zeros((n, n))
+    if n > 2:
+        A = 4.0 * np.eye(n - 2) + np.eye(n - 2, k=1) + np.eye(n - 2, k=-1)
+        D = np.zeros((n - 2, n))
+        idx = np.arange(n - 2)
+        D[idx, idx], D[idx, idx + 1], D[idx, idx + 2] = 6.0, -12.0, 6.0
+        S[1:-1] = np.linalg.solve(A, D)
+    S.setflags(write=False)
+    return S
+
+
+def natural_spline_coefficients(t_s: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Piecewise-polynomial coefficients (K, 4, N-1, D), highest power first (scipy's PPoly
+    layout), of the natural cubic splines through K trajectories z (K, N, D) on the uniform
+    grid t_s (N,): what ``CubicSpline(t_s, z[k], axis=0, bc_type="natural")`` fits, for the
+    whole batch in two matrix products."""
+    h = float(t_s[1] - t_s[0])
+    M = np.einsum("mn,knd->kmd", _natural_spline_operator(len(t_s)), z) / h**2  # y''
+    dz = np.diff(z, axis=1)
+    c = np.empty((len(z), 4, len(t_s) - 1, z.shape[2]))
+    c[:, 0] = (M[:, 1:] - M[:, :-1]) / (6.0 * h)
+    c[:, 1] = 0.5 * M[:, :-1]
+    c[:, 2] = dz / h - h * (2.0 * M[:, :-1] + M[:, 1:]) / 6.0
+    c[:, 3] = z[:, :-1]
+    return c
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -58,16 +100,35 @@ class StrategyCodec:
         return self._dct.decode(code, n_samples, STRATEGY_COORDS)
 
     def to_strategies(self, z_dev: np.ndarray, t_s: np.ndarray, home: HomeFrame) -> list[Strategy]:
-        """One :class:`Strategy` per decoded window z_dev (K, N, 8) at times t_s (N,) [s]."""
+        """One :class:`Strategy` per decoded window z_dev (K, N, 8) at times t_s (N,) [s].
+
+        The K splines are fitted together (:func:`natural_spline_coefficients`), not one
+        ``CubicSpline`` per strategy: the same interpolant (to rounding) several times faster.
+        The input is checked as the regular constructor checks it (shapes, finite values,
+        increasing times); a non-uniform grid goes through the regular constructor.
+        """
         z = np.asarray(z_dev, dtype=float)
-        if z.ndim != 3 or z.shape[1] != len(t_s):
-            raise CodecInputError("z_dev", f"expected (K, {len(t_s)}, 8), got {z.shape}")
-        return [
-            Strategy(
-                t_s, zk, home.p_world_pelvis_home_m, home.R_world_pelvis_home, home.waist_home_rad
-            )
-            for zk in z
-        ]
+        t = np.array(t_s, dtype=float)
+        if z.ndim != 3 or z.shape[1:] != (len(t), STRATEGY_COORDS) or len(t) < 2:
+            raise CodecInputError("z_dev", f"expected (K, {len(t)}, 8), got {z.shape}")
+        if not np.all(np.isfinite(z)):
+            raise CodecInputError("z_dev", "non-finite entries")
+        home_args = (home.p_world_pelvis_home_m, home.R_world_pelvis_home, home.waist_home_rad)
+        dt = np.diff(t)
+        uniform = bool(np.all(dt > 0) and np.allclose(dt, dt[0], rtol=0.0, atol=1e-9))
+        if not uniform or {f.name for f in fields(Strategy)} != _STRATEGY_FIELDS:
+            return [Strategy(t, zk, *home_args) for zk in z]
+        coeffs = natural_spline_coefficients(t, z)
+        names = ("t_s", "z_dev", "p_world_pelvis_home_m", "R_world_pelvis_home", "waist_home_rad")
+        out = []
+        for zk, ck in zip(z, coeffs, strict=True):
+            s = object.__new__(Strategy)
+            for name, value in zip(names, (t, zk, *home_args), strict=True):
+                object.__setattr__(s, name, value)
+            spline = CubicSpline.construct_fast(ck, t, extrapolate=True, axis=0)
+            object.__setattr__(s, "_spline", spline)
+            out.append(s)
+        return out
 
     def __repr__(self) -> str:
         return f"StrategyCodec(n_coeffs={self.cfg.dct.n_coeffs}, dims={self.dims})"

@@ -9,6 +9,7 @@ validation are reproducible without touching the global RNG.
 from __future__ import annotations
 
 import abc
+from typing import Any
 
 import torch
 from torch import nn
@@ -35,6 +36,8 @@ class StrategyModel(nn.Module, abc.ABC):
 
     #: Registry name of the model kind ("cvae", "flow", "fm", "regressor").
     kind: str = ""
+    #: The model's frozen config (a ``XxxCfg`` with ``to_dict()``), set by each subclass.
+    cfg: Any
 
     def __init__(self, x_dims: int, c_dims: int) -> None:
         super().__init__()

@@ -124,7 +124,7 @@ def train_model(
         t0 = time.perf_counter()
         model.train()
         perm = torch.randperm(n, generator=g)
-        total, parts_sum = 0.0, {}
+        total, parts_sum = 0.0, dict[str, float]()
         for i in range(0, n, cfg.batch_size):
             idx = perm[i : i + cfg.batch_size]
             loss, parts = model.loss(xt[idx], ct[idx], g)
@@ -191,7 +191,7 @@ def train_on_dataset(
     )
     ckpt = Checkpoint(
         kind=kind,
-        model_cfg=model.cfg.to_dict(),  # type: ignore[attr-defined]
+        model_cfg=model.cfg.to_dict(),
         state_dict=model.state_dict(),
         home=dataset.home,
         dims={

@@ -6,7 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ambit_lab.codec import HomeFrame, StrategyCodec, roundtrip_errors, sample_errors
+from ambit_lab.codec import (
+    CodecInputError,
+    HomeFrame,
+    StrategyCodec,
+    roundtrip_errors,
+    sample_errors,
+)
+from ambit_lab.control.strategy import Strategy
 from ambit_lab.control.track import track
 from ambit_lab.model import Robot
 from ambit_lab.oracle.episode import EpisodeResult
@@ -61,3 +68,35 @@ def test_decoded_strategy_is_followed_by_the_qp_in_every_mode(
         assert np.all(run.status == 1), mode
         assert np.all(np.isfinite(run.q)), mode
         assert np.all(np.isfinite(run.err_pos_m)), mode
+
+
+def test_batched_strategies_interpolate_like_the_regular_constructor(
+    r1_home: HomeFrame,
+) -> None:
+    """Strategies built as one batch give the same poses, twists and waist rates as
+    ``Strategy(...)`` one at a time, between and beyond the samples."""
+    rng = np.random.default_rng(0)
+    t = 1.0 + 0.05 * np.arange(41)
+    z = np.cumsum(rng.normal(0.0, 0.004, (5, 41, 8)), axis=1)
+    fast = StrategyCodec().to_strategies(z, t, r1_home)
+    tq = np.linspace(0.9, 3.2, 301)
+    for s, zk in zip(fast, z, strict=True):
+        ref = Strategy(t, zk, r1_home.p_world_pelvis_home_m, r1_home.R_world_pelvis_home,
+                       r1_home.waist_home_rad)  # fmt: skip
+        a, b = s.sample(tq), ref.sample(tq)
+        np.testing.assert_allclose(a.T_world_pelvis, b.T_world_pelvis, atol=1e-12)
+        np.testing.assert_allclose(a.twist_world, b.twist_world, atol=1e-10)
+        np.testing.assert_allclose(a.waist_radps, b.waist_radps, atol=1e-10)
+        assert s.to_dict() == ref.to_dict()
+
+
+def test_non_uniform_grid_and_bad_input(r1_home: HomeFrame) -> None:
+    """A non-uniform grid still gives strategies (through the regular constructor); non-finite
+    or misshapen windows are refused."""
+    t = np.array([0.0, 0.05, 0.15, 0.2])
+    (s,) = StrategyCodec().to_strategies(np.zeros((1, 4, 8)), t, r1_home)
+    np.testing.assert_allclose(s.t_s, t)
+    with pytest.raises(CodecInputError, match="non-finite"):
+        StrategyCodec().to_strategies(np.full((1, 4, 8), np.nan), t, r1_home)
+    with pytest.raises(CodecInputError, match="z_dev"):
+        StrategyCodec().to_strategies(np.zeros((1, 5, 8)), t, r1_home)
