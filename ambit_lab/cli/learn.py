@@ -179,7 +179,7 @@ def sample_cmd(
         task = load_task_file(task_file)
         sampler = Sampler(load_checkpoint(path, robot=robot))
         batch = sampler.sample(task, k, t0_s=t0, seed=seed)
-        strategies = sampler.strategies(batch)
+        strategies = sampler.strategy_dicts(batch)  # Strategy.to_dict() of each plan
         feats = sampler.features(batch)
     except (TaskError, LearnError, CodecError, OSError, ValueError) as err:
         fail(err)
@@ -196,7 +196,7 @@ def sample_cmd(
                 "t0_s": t0,
                 "k": k,
                 "seed": seed,
-                "strategies": [s.to_dict() for s in strategies],
+                "strategies": strategies,
                 "features": per_sample,
             }
         )

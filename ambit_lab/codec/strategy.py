@@ -12,17 +12,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
 from functools import lru_cache
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ambit_lab.codec.dct import DctCfg, DctCodec
 from ambit_lab.codec.exceptions import CodecInputError
 from ambit_lab.codec.home import HomeFrame
 from ambit_lab.codec.so3 import rotvec_angle_between
-from ambit_lab.control.strategy import N_COORDS, Strategy
 
-STRATEGY_COORDS = N_COORDS  # pelvis position 3 + rotation vector 3 + waist 2
+if TYPE_CHECKING:
+    from ambit_lab.control.strategy import Strategy
+
+# ambit_lab.control.strategy (and scipy.interpolate behind it, ~0.4 s) is imported only where
+# Strategy objects are built, so that `ambit sample --json` starts fast.
+STRATEGY_COORDS = 8  # pelvis position 3 + rotation vector 3 + waist 2 (= control's N_COORDS)
 #: The fields of :class:`Strategy` the batched constructor fills (it falls back to the regular
 #: constructor if Strategy ever gains or loses one).
 _STRATEGY_FIELDS = {
@@ -107,6 +111,10 @@ class StrategyCodec:
         The input is checked as the regular constructor checks it (shapes, finite values,
         increasing times); a non-uniform grid goes through the regular constructor.
         """
+        from scipy.interpolate import CubicSpline
+
+        from ambit_lab.control.strategy import Strategy
+
         z = np.asarray(z_dev, dtype=float)
         t = np.array(t_s, dtype=float)
         if z.ndim != 3 or z.shape[1:] != (len(t), STRATEGY_COORDS) or len(t) < 2:
@@ -129,6 +137,22 @@ class StrategyCodec:
             object.__setattr__(s, "_spline", spline)
             out.append(s)
         return out
+
+    def to_dicts(self, z_dev: np.ndarray, t_s: np.ndarray, home: HomeFrame) -> list[dict[str, Any]]:
+        """JSON-ready dicts of K windows z_dev (K, N, 8) at times t_s (N,), exactly
+        ``Strategy.to_dict()`` of the strategies :meth:`to_strategies` builds (a test checks
+        it), without building them (no splines, no import of the control layer)."""
+        z = np.asarray(z_dev, dtype=float)
+        if z.ndim != 3 or z.shape[1:] != (len(t_s), STRATEGY_COORDS):
+            raise CodecInputError("z_dev", f"expected (K, {len(t_s)}, 8), got {z.shape}")
+        common = {
+            "t_s": np.asarray(t_s, dtype=float).tolist(),
+            "p_world_pelvis_home_m": home.p_world_pelvis_home_m.tolist(),
+            "R_world_pelvis_home": home.R_world_pelvis_home.tolist(),
+            "waist_home_rad": home.waist_home_rad.tolist(),
+        }
+        keys = ("t_s", "z_dev", "p_world_pelvis_home_m", "R_world_pelvis_home", "waist_home_rad")
+        return [{k: (zk.tolist() if k == "z_dev" else common[k]) for k in keys} for zk in z]
 
     def __repr__(self) -> str:
         return f"StrategyCodec(n_coeffs={self.cfg.dct.n_coeffs}, dims={self.dims})"

@@ -36,7 +36,6 @@ from ambit_lab.codec import (
     replan_times,
     window_start,
 )
-from ambit_lab.control.tolerance import TOLERANCES
 from ambit_lab.learn.exceptions import TrainingDataError
 from ambit_lab.learn.split import Split, split_episodes
 from ambit_lab.tasks import Shard, Task, task_from_dict
@@ -49,6 +48,8 @@ SPLITS = ("train", "val", "test")
 
 
 def _tol_index(name: str) -> int:
+    from ambit_lab.control.tolerance import TOLERANCES  # keeps `ambit sample` off control
+
     names = [t.name for t in TOLERANCES]
     if name not in names:
         raise TrainingDataError(f"unknown tolerance {name!r}; tolerances: {', '.join(names)}")

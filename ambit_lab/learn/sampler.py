@@ -11,15 +11,18 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
 
 from ambit_lab.codec import ConditionCodec, StrategyCodec, dct_basis, window_times
-from ambit_lab.control.strategy import Strategy
 from ambit_lab.learn.checkpoint import Checkpoint, load_checkpoint
 from ambit_lab.learn.features import strategy_features
 from ambit_lab.tasks import Task
+
+if TYPE_CHECKING:
+    from ambit_lab.control.strategy import Strategy
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,6 +106,10 @@ class Sampler:
     def strategies(self, batch: PlanBatch) -> list[Strategy]:
         """One :class:`Strategy` per plan of the batch."""
         return self.strategy_codec.to_strategies(batch.z_dev, batch.t_s, self.home)
+
+    def strategy_dicts(self, batch: PlanBatch) -> list[dict[str, Any]]:
+        """``Strategy.to_dict()`` of each plan, without building the strategies."""
+        return self.strategy_codec.to_dicts(batch.z_dev, batch.t_s, self.home)
 
     def features(self, batch: PlanBatch) -> dict[str, np.ndarray]:
         """Strategy-space features (K,) of each plan (see :func:`strategy_features`)."""

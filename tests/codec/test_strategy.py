@@ -100,3 +100,19 @@ def test_non_uniform_grid_and_bad_input(r1_home: HomeFrame) -> None:
         StrategyCodec().to_strategies(np.full((1, 4, 8), np.nan), t, r1_home)
     with pytest.raises(CodecInputError, match="z_dev"):
         StrategyCodec().to_strategies(np.zeros((1, 5, 8)), t, r1_home)
+
+
+def test_strategy_dicts_equal_strategy_to_dict(r1_home: HomeFrame) -> None:
+    """The dicts `ambit sample` prints are ``Strategy.to_dict()`` of the decoded strategies,
+    and load back as strategies."""
+    from ambit_lab.control.strategy import N_COORDS
+
+    assert N_COORDS == 8
+    rng = np.random.default_rng(1)
+    t = 0.05 * np.arange(30)
+    z = rng.normal(0.0, 0.01, (3, 30, 8))
+    codec = StrategyCodec()
+    dicts = codec.to_dicts(z, t, r1_home)
+    for d, s in zip(dicts, codec.to_strategies(z, t, r1_home), strict=True):
+        assert d == s.to_dict()
+        np.testing.assert_array_equal(Strategy.from_dict(d).z_dev, s.z_dev)
