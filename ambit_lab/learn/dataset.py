@@ -321,6 +321,7 @@ __all__ = [
     "Split",
     "StrategyDataset",
     "build_dataset",
+    "codec_roundtrip",
     "episode_examples",
     "find_shard",
     "oracle_strategy_windows",
@@ -361,3 +362,21 @@ def find_shard(
                 )
             return shard
     return None
+
+
+def codec_roundtrip(
+    data_dir: str | os.PathLike[str], tolerance: ToleranceName = "mild"
+) -> dict[str, Any]:
+    """The strategy codec's round-trip errors (mm, deg) on the oracle strategies of a dataset
+    valid at ``tolerance``: over the windows at every replan time (what the models are trained
+    on) and over the whole episodes (t0 = 0)."""
+    from ambit_lab.codec import roundtrip_errors
+
+    windows = oracle_strategy_windows(data_dir, tolerance)
+    whole = oracle_strategy_windows(data_dir, tolerance, WindowCfg(replan_dt_s=1e3))
+    return {
+        "data": str(data_dir),
+        "tolerance": tolerance,
+        "windows_at_every_replan_time": roundtrip_errors(windows).to_dict(),
+        "whole_episode_windows": roundtrip_errors(whole).to_dict(),
+    }

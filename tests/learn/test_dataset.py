@@ -12,6 +12,7 @@ from ambit_lab.learn import (
     StrategyDataset,
     TrainingDataError,
     build_dataset,
+    codec_roundtrip,
     find_shard,
 )
 from ambit_lab.oracle.dataset import read_episode, read_manifest
@@ -97,3 +98,14 @@ def test_missing_shard_folder_is_an_error(tmp_path) -> None:
     """An explicit --shard that does not exist is refused."""
     with pytest.raises(TrainingDataError, match="no such shard"):
         find_shard(DEMO, tmp_path / "nowhere")
+
+
+def test_codec_roundtrip_on_demo_data_is_sub_millimetre_in_median() -> None:
+    """The codec's round trip on the demo's valid oracle strategies: median under 1 mm and
+    0.1 deg, p95 under 3 mm and 1 deg; whole-episode windows are the t0 = 0 subset."""
+    rep = codec_roundtrip(DEMO)
+    w = rep["windows_at_every_replan_time"]
+    assert w["pelvis_pos_mm"]["median"] < 1.0 and w["pelvis_pos_mm"]["p95"] < 3.0
+    assert w["pelvis_rot_deg"]["median"] < 0.1 and w["pelvis_rot_deg"]["p95"] < 1.0
+    assert w["waist_deg"]["median"] < 0.1 and w["waist_deg"]["p95"] < 1.0
+    assert rep["whole_episode_windows"]["n_windows"] < w["n_windows"]
