@@ -5,7 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from ambit_lab.codec import CodecInputError
 from ambit_lab.control.strategy import Strategy
 from ambit_lab.learn import Sampler, load_checkpoint
 from ambit_lab.oracle.dataset import read_episode
@@ -54,3 +56,11 @@ def test_features_per_sample(small_ckpt: Path) -> None:
     feats = s.features(batch)
     assert all(v.shape == (4,) for v in feats.values())
     assert np.all(np.isfinite(feats["peak_pelvis_translation_m"]))
+
+
+def test_too_short_remaining_window_is_refused(small_ckpt: Path) -> None:
+    """Less than 16 samples left (0.75 s): the codec says the window is too short."""
+    s = Sampler(load_checkpoint(small_ckpt))
+    task = _task()
+    with pytest.raises(CodecInputError, match="cannot carry 16"):
+        s.sample(task, 4, t0_s=task.duration_s - 0.5)
