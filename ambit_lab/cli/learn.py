@@ -163,10 +163,19 @@ def sample_cmd(
     robot: Annotated[
         str | None, typer.Option("--robot", help="Refuse a checkpoint for another robot.")
     ] = None,
+    body_dev: Annotated[
+        str | None,
+        typer.Option(
+            "--body-dev",
+            help="Body state at t0 as 8 comma-separated deviations from home: pelvis position "
+            "[m] x y z, rotation vector [rad] x y z, waist [rad] 2 (default: at home).",
+        ),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
-    """Draw K body plans for a task from a checkpoint (body at home at t0); print the decoded
-    strategies and their strategy-space features."""
+    """Draw K body plans for a task from a checkpoint; print the decoded strategies and their
+    strategy-space features."""
+    import numpy as np
     import torch
 
     from ambit_lab.codec import CodecError
@@ -175,10 +184,20 @@ def sample_cmd(
 
     torch.set_num_threads(1)
     path = ckpt or DEFAULT_CHECKPOINT
+    body = None
+    if body_dev is not None:
+        try:
+            body = [float(v) for v in body_dev.split(",")]
+        except ValueError:
+            fail(f"--body-dev: not a list of numbers: {body_dev!r}")
+        if len(body) != 8:
+            fail(f"--body-dev: expected 8 numbers, got {len(body)}")
     try:
         task = load_task_file(task_file)
         sampler = Sampler(load_checkpoint(path, robot=robot))
-        batch = sampler.sample(task, k, t0_s=t0, seed=seed)
+        batch = sampler.sample(
+            task, k, t0_s=t0, seed=seed, body_dev=None if body is None else np.asarray(body)
+        )
         strategies = sampler.strategy_dicts(batch)  # Strategy.to_dict() of each plan
         feats = sampler.features(batch)
     except (TaskError, LearnError, CodecError, OSError, ValueError) as err:
@@ -194,6 +213,7 @@ def sample_cmd(
                 "task_file": str(task_file),
                 "task_id": task.task_id,
                 "t0_s": t0,
+                "body_dev": body,
                 "k": k,
                 "seed": seed,
                 "strategies": strategies,

@@ -90,3 +90,20 @@ def test_sample_with_the_shipped_checkpoint_from_a_cold_start(task_file: Path) -
     first = data["strategies"][0]
     assert set(first) >= {"t_s", "z_dev", "p_world_pelvis_home_m", "waist_home_rad"}
     assert len(first["z_dev"][0]) == 8
+
+
+def test_sample_at_a_replan_time_with_a_body_state(task_file: Path) -> None:
+    """`--t0 1 --body-dev ...` samples over [1, T] with that body state in the condition; a
+    body state of the wrong length is refused."""
+    runner = CliRunner()
+    body = "0,0,-0.02,0,0.05,0,0.1,0"
+    res = runner.invoke(
+        app,
+        ["sample", "--task-file", str(task_file), "--t0", "1", "--body-dev", body, "--k", "2",
+         "--json"],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["strategies"][0]["t_s"][0] == 1.0 and data["body_dev"][2] == -0.02
+    res = runner.invoke(app, ["sample", "--task-file", str(task_file), "--body-dev", "0,0"])
+    assert res.exit_code == 2 and "expected 8 numbers" in res.output
