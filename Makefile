@@ -3,16 +3,44 @@ VENV   ?= .venv
 PYTHON ?= python3
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# the compiled fast path of the control QPs (csrc/ -> ambit_lab/control/fast/_fastqp*.so)
+BUILD       := build
+DAQP_VERSION := 0.11.0
+DAQP        := daqp-$(DAQP_VERSION)
+DAQP_SHA256 := 2f27baf18d2acca14186498e651b34e0bed455627e777d3fd8ba655e7e40f920
+EXT_STAMP   := $(BUILD)/fastqp/.built
 
-.PHONY: setup browser test lint format bench workbench clean
+.PHONY: setup ext browser test lint format bench workbench clean
 
-setup: $(STAMP)
+setup: $(STAMP) $(EXT_STAMP)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[dev]"
 	touch $(STAMP)
+
+ext: $(EXT_STAMP)
+
+# g++ and cmake from Debian when missing (as root); DAQP's C sources from its PyPI sdist (the
+# release the Python path solves with), checked against its hash
+$(EXT_STAMP): $(STAMP) $(wildcard csrc/*)
+	@if ! command -v g++ >/dev/null || ! command -v cmake >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq g++ cmake; \
+	  else echo "error: the fast path needs g++ and cmake (apt-get install g++ cmake)"; exit 1; fi; \
+	fi
+	@if [ ! -d $(BUILD)/$(DAQP)/csrc ]; then \
+	  mkdir -p $(BUILD) && $(BIN)/pip download --quiet --no-deps --no-binary :all: \
+	    daqp==$(DAQP_VERSION) -d $(BUILD) && \
+	  echo "$(DAQP_SHA256)  $(BUILD)/$(DAQP).tar.gz" | sha256sum -c --quiet && \
+	  tar -xzf $(BUILD)/$(DAQP).tar.gz -C $(BUILD); \
+	fi
+	cmake -S csrc -B $(BUILD)/fastqp -DCMAKE_BUILD_TYPE=Release \
+	  -DPython_EXECUTABLE=$(abspath $(BIN)/python) \
+	  -DDAQP_SOURCE_DIR=$(abspath $(BUILD)/$(DAQP)/csrc) \
+	  -DAMBIT_OUTPUT_DIR=$(abspath ambit_lab/control/fast) >/dev/null
+	cmake --build $(BUILD)/fastqp -j 2
+	touch $@
 
 # Debian's chromium for the workbench's browser test (Playwright drives it; no browser download).
 # Installed when missing and we are root; otherwise the browser test skips and says why.
@@ -25,7 +53,7 @@ browser:
 test: setup browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/pytest
+	AMBIT_REQUIRE_FAST=1 $(BIN)/pytest
 
 lint: setup
 	$(BIN)/ruff check .
@@ -43,4 +71,4 @@ workbench: setup
 	$(BIN)/ambit app --robot r1 --data data/r1_demo
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache
+	rm -rf $(VENV) $(BUILD) .pytest_cache .ruff_cache .mypy_cache ambit_lab/control/fast/_fastqp*.so
