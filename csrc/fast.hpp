@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,18 @@ using Mat4 = Eigen::Matrix4d;
 using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;
 using IntVec = std::vector<int>;
+
+using Clock = std::chrono::steady_clock;
+
+/// Wall times [s] of the parts of the last call: building the QP (kinematics included), the
+/// DAQP solves, the rest (integration, foot projection, outputs).
+struct Timing {
+  double build_s = 0.0, solve_s = 0.0, rest_s = 0.0;
+};
+
+inline double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 /// Load a pinocchio model from ``pin.Model.saveToString()`` (boost text archive).
 pinocchio::Model model_from_string(const std::string& text);
@@ -67,6 +80,7 @@ class Wbik {
   WbikOut step_prescribed(const Vec& q, const double* T_hands, const double* tw_hands,
                           const Mat4& T_next, const Eigen::Vector2d& waist_next);
   Vec3 v_pelvis_prev = Vec3::Zero();
+  Timing timing;
   const pinocchio::Model& model() const { return model_; }
 
  private:
@@ -109,6 +123,9 @@ struct TorqueParams {
   double kp_joint = 0, kd_joint = 0, kp_pelvis = 0, kd_pelvis = 0, kp_foot = 0, kd_foot = 0;
   double w_joint = 0, w_pelvis = 0, w_foot = 0, limit_horizon = 0.01;
   bool hard_feet = true;
+  // DAQP's equality reduction: -1 off (the default here: about half the solve time for the
+  // 18 equalities, same solution to ~1e-11), 0 automatic (what daqp.solve does)
+  int eq_reduction = -1;
 };
 
 struct TorqueOut {
@@ -123,6 +140,7 @@ class TorqueQp {
   void reset(const std::array<Mat4, 2>& T_foot0);
   TorqueOut solve(const Vec& q, const Vec& v, const Vec& q_ref, const Vec& v_ref,
                   const Vec* a_ref);
+  Timing timing;
   const pinocchio::Model& model() const { return model_; }
 
  private:

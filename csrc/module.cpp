@@ -48,6 +48,11 @@ StepTuple as_tuple(ambit_fast::WbikOut&& o) {
   return {std::move(o.q_next), std::move(o.v), std::move(o.x), o.status};
 }
 
+/// (build, solve, rest) wall times [s] of the last call.
+std::tuple<double, double, double> timing_tuple(const ambit_fast::Timing& t) {
+  return {t.build_s, t.solve_s, t.rest_s};
+}
+
 std::vector<std::string> frame_names(const pinocchio::Model& model) {
   std::vector<std::string> names;
   for (const auto& f : model.frames) names.push_back(f.name);
@@ -128,6 +133,7 @@ NB_MODULE(_fastqp, m) {
           },
           "q"_a, "T_hands"_a, "tw_hands"_a, "T_next"_a, "waist_next"_a)
       .def_rw("v_pelvis_prev", &ambit_fast::Wbik::v_pelvis_prev)
+      .def("timing", [](const ambit_fast::Wbik& w) { return timing_tuple(w.timing); })
       .def("frame_names", [](const ambit_fast::Wbik& w) { return frame_names(w.model()); })
       .def_prop_ro("nq", [](const ambit_fast::Wbik& w) { return w.model().nq; })
       .def_prop_ro("nv", [](const ambit_fast::Wbik& w) { return w.model().nv; });
@@ -154,7 +160,8 @@ NB_MODULE(_fastqp, m) {
       .def_rw("w_pelvis", &ambit_fast::TorqueParams::w_pelvis)
       .def_rw("w_foot", &ambit_fast::TorqueParams::w_foot)
       .def_rw("limit_horizon", &ambit_fast::TorqueParams::limit_horizon)
-      .def_rw("hard_feet", &ambit_fast::TorqueParams::hard_feet);
+      .def_rw("hard_feet", &ambit_fast::TorqueParams::hard_feet)
+      .def_rw("eq_reduction", &ambit_fast::TorqueParams::eq_reduction);
 
   nb::class_<ambit_fast::TorqueQp>(m, "TorqueQp")
       .def(nb::init<const std::string&, ambit_fast::TorqueParams>(), "model_text"_a, "params"_a)
@@ -167,6 +174,7 @@ NB_MODULE(_fastqp, m) {
             return std::make_tuple(std::move(o.tau), std::move(o.a), std::move(o.f), o.status);
           },
           "q"_a, "v"_a, "q_ref"_a, "v_ref"_a, "a_ref"_a = nb::none())
+      .def("timing", [](const ambit_fast::TorqueQp& t) { return timing_tuple(t.timing); })
       .def("frame_names", [](const ambit_fast::TorqueQp& t) { return frame_names(t.model()); })
       .def_prop_ro("nq", [](const ambit_fast::TorqueQp& t) { return t.model().nq; })
       .def_prop_ro("nv", [](const ambit_fast::TorqueQp& t) { return t.model().nv; });

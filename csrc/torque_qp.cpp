@@ -50,6 +50,7 @@ void TorqueQp::reset(const std::array<Mat4, 2>& T_foot0) {
 
 TorqueOut TorqueQp::solve(const Vec& q, const Vec& v, const Vec& q_ref, const Vec& v_ref,
                           const Vec* a_ref) {
+  const auto t0 = Clock::now();
   const int nv = nv_, nz = nz_, nj = nv_ - 6;
   const Vec zero = Vec::Zero(nv);
   pinocchio::forwardKinematics(model_, data_, q, v, zero);
@@ -148,8 +149,11 @@ TorqueOut TorqueQp::solve(const Vec& q, const Vec& v, const Vec& q_ref, const Ve
   bl_.tail(n_rows) = lo_;
   z_.resize(nz);
   lam_.resize(m);
+  const auto t1 = Clock::now();
   const int status = daqp_dense(nz, m, nz, H_.data(), g_.data(), A_.data(), bu_.data(),
-                                bl_.data(), sense_.data(), z_.data(), lam_.data());
+                                bl_.data(), sense_.data(), z_.data(), lam_.data(),
+                                p_.eq_reduction);
+  const auto t2 = Clock::now();
   TorqueOut out;
   if (status < 1) {
     has_active_ = false;
@@ -158,6 +162,7 @@ TorqueOut TorqueQp::solve(const Vec& q, const Vec& v, const Vec& q_ref, const Ve
     out.a = Vec::Zero(nv);
     out.f = RowMat::Zero(nc_, 3);
     out.status = status;
+    timing = {seconds(t0, t1), seconds(t1, t2), seconds(t2, Clock::now())};
     return out;
   }
   active_.clear();
@@ -172,6 +177,7 @@ TorqueOut TorqueQp::solve(const Vec& q, const Vec& v, const Vec& q_ref, const Ve
   out.f.resize(nc_, 3);
   for (int c = 0; c < nc_; ++c) out.f.row(c) = (p_.G * lam.segment<4>(4 * c)).transpose();
   out.status = status;
+  timing = {seconds(t0, t1), seconds(t1, t2), seconds(t2, Clock::now())};
   return out;
 }
 

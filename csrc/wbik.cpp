@@ -132,6 +132,7 @@ WbikOut Wbik::step_qp(const Vec& q, const double* T_hands, const double* tw_hand
                       const Mat4& T_body, const Eigen::Vector2d& waist_body,
                       const Vec6& tw_body, const Eigen::Vector2d& waist_rate_body) {
   if (!has_reset_) throw std::runtime_error("reset(q0) must be called before step()");
+  const auto t0 = Clock::now();
   const double dt = p_.dt;
   pinocchio::computeJointJacobians(model_, data_, q);
   pinocchio::updateFramePlacements(model_, data_);
@@ -260,6 +261,7 @@ WbikOut Wbik::step_qp(const Vec& q, const double* T_hands, const double* tw_hand
 
   // solve, with the fallback of WholeBodyIK._fallback on an infeasible step
   const int n_rows = N_LEG + N_SLAB + K;
+  const auto t1 = Clock::now();
   int status = solve_qp(n_rows);
   if (status < 1) {
     for (int k = 0; k < N_SLAB; ++k) {
@@ -279,7 +281,10 @@ WbikOut Wbik::step_qp(const Vec& q, const double* T_hands, const double* tw_hand
       }
     }
   }
-  return integrate(q, status);
+  const auto t2 = Clock::now();
+  WbikOut out = integrate(q, status);
+  timing = {seconds(t0, t1), seconds(t1, t2), seconds(t2, Clock::now())};
+  return out;
 }
 
 WbikOut Wbik::integrate(const Vec& q, int status) {
@@ -314,6 +319,7 @@ void Wbik::project_feet(Vec& q) {
 WbikOut Wbik::step_prescribed(const Vec& q, const double* T_hands, const double* tw_hands,
                               const Mat4& T_next, const Eigen::Vector2d& waist_next) {
   if (!has_reset_) throw std::runtime_error("reset(q0) must be called before step()");
+  const auto t0 = Clock::now();
   const double dt = p_.dt;
   pinocchio::computeJointJacobians(model_, data_, q);
   pinocchio::updateFramePlacements(model_, data_);
@@ -361,10 +367,14 @@ WbikOut Wbik::step_prescribed(const Vec& q, const double* T_hands, const double*
     lo[c] = std::min(lo[c], hi[c]);
   }
   int sense[10] = {0};
+  const auto t1 = Clock::now();
   const int status = daqp_dense(10, 10, 10, H.data(), f.data(), nullptr, hi.data(), lo.data(),
                                 sense, xa.data(), lam.data());
   x_.tail<10>() = xa;
-  return integrate(q, status);
+  const auto t2 = Clock::now();
+  WbikOut out = integrate(q, status);
+  timing = {seconds(t0, t1), seconds(t1, t2), seconds(t2, Clock::now())};
+  return out;
 }
 
 }  // namespace ambit_fast
