@@ -44,7 +44,7 @@ class FastWholeBodyIK(WholeBodyIK):
         return f"FastWholeBodyIK(robot={self.robot.name!r}, dt_s={self.cfg.dt_s})"
 
     @property
-    def v_pelvis_prev(self) -> np.ndarray:  # type: ignore[override]
+    def v_pelvis_prev(self) -> np.ndarray:
         """Pelvis linear velocity of the previous step (3,) [m/s] (kept by the C++ side)."""
         fast = self.__dict__.get("_fast")
         return np.zeros(3) if fast is None else np.array(fast.v_pelvis_prev)
@@ -87,10 +87,8 @@ class FastWholeBodyIK(WholeBodyIK):
         elif mode == "soft":
             if body is None:
                 raise ValueError("soft mode needs the plan's body state")
-            out = fast.step_soft(
-                q, T_hands, tw_hands, body.T_world_pelvis, body.waist_rad, body.twist_world,
-                body.waist_radps,
-            )  # fmt: skip
+            T_body, waist, twist, rate = body
+            out = fast.step_soft(q, T_hands, tw_hands, T_body, waist, twist, rate)
         elif mode in ("hard", "arms_only"):
             if body_next is None:
                 raise ValueError(
