@@ -2,7 +2,10 @@
 integrate), B1 mode, over a forward-reach task, for the R1 and the G1.
 
 Prints median and p99 per step [ms] and the split build / solve. Goal (issue 3): median below
-0.1 ms and p99 below 0.3 ms on one core. Usage: ``python benchmarks/bench_wbik.py [--json]``.
+0.1 ms and p99 below 0.3 ms on one core. With ``--fast``, the compiled fast path
+(:class:`~ambit_lab.control.fast.FastWholeBodyIK`; its build / solve split timed inside C++)
+is measured in the same run, steps interleaved with the Python ones (goal: median at most
+0.05 ms). Usage: ``python benchmarks/bench_wbik.py [--json] [--fast]``.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import time
 import numpy as np
 
 from ambit_lab.control import WholeBodyIK, hand_references
+from ambit_lab.control.wbik import HandsRef
 from ambit_lab.model import load_robot
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, sample_task
@@ -52,8 +56,55 @@ def bench(name: str, repeats: int = 3) -> dict[str, float]:
     }
 
 
+def bench_fast(name: str, repeats: int = 3) -> dict[str, float]:
+    """The fast path on the same steps, interleaved with the Python path (same machine load)."""
+    from ambit_lab.control.fast import FastWholeBodyIK
+
+    robot = load_robot(name)
+    task = sample_task(TaskSuiteCfg(), "forward_reach", np.random.default_rng(0))
+    py, fast = WholeBodyIK(robot), FastWholeBodyIK(robot)
+    t = task.control_times_s(py.cfg.dt_s)
+    refs = hand_references(robot, task, t, robot.q_home)
+    steps_py, steps_fast, parts = [], [], []
+    for _ in range(repeats):
+        q = robot.q_home.copy()
+        py.reset(q)
+        fast.reset(q)
+        for k in range(len(t) - 1):
+            hands: HandsRef = refs.at(k)
+            t0 = time.perf_counter()
+            q_fast = fast.step(q, hands, "b1").q_next
+            t1 = time.perf_counter()
+            q = py.step(q, hands, "b1").q_next
+            t2 = time.perf_counter()
+            steps_fast.append(t1 - t0)
+            steps_py.append(t2 - t1)
+            parts.append(fast._fast.timing())
+            fast.v_pelvis_prev = py.v_pelvis_prev  # identical inputs at the next step
+            assert np.abs(q_fast - q).max() < 1e-8
+    ms_f, ms_p, part_ms = (
+        np.array(steps_fast) * 1e3,
+        np.array(steps_py) * 1e3,
+        np.array(parts) * 1e3,
+    )
+    return {
+        "step_ms_p50": float(np.median(ms_f)),
+        "step_ms_p99": float(np.percentile(ms_f, 99)),
+        "build_ms_p50": float(np.median(part_ms[:, 0])),
+        "solve_ms_p50": float(np.median(part_ms[:, 1])),
+        "integrate_ms_p50": float(np.median(part_ms[:, 2])),
+        "python_step_ms_p50": float(np.median(ms_p)),
+        "python_step_ms_p99": float(np.percentile(ms_p, 99)),
+        "speedup_p50": float(np.median(ms_p) / np.median(ms_f)),
+        "steps": len(steps_fast),
+    }
+
+
 def main() -> None:
-    results = {name: bench(name) for name in ("r1", "g1")}
+    results: dict[str, dict] = {name: bench(name) for name in ("r1", "g1")}
+    if "--fast" in sys.argv:
+        for name in results:
+            results[name]["fast"] = bench_fast(name)
     if "--json" in sys.argv:
         print(json.dumps({**results, "provenance": provenance()}, indent=2))
         return
@@ -63,6 +114,14 @@ def main() -> None:
             f"(build {r['build_ms_p50']:.3f} ms, DAQP solve {r['solve_ms_p50']:.3f} ms; "
             f"{r['steps']} steps)"
         )
+        if "fast" in r:
+            f = r["fast"]
+            print(
+                f"{name} fast: step median {f['step_ms_p50']:.4f} ms, p99 {f['step_ms_p99']:.4f} "
+                f"ms (build {f['build_ms_p50']:.4f}, DAQP {f['solve_ms_p50']:.4f}, integrate "
+                f"{f['integrate_ms_p50']:.4f} ms); Python interleaved {f['python_step_ms_p50']:.3f}"
+                f"/{f['python_step_ms_p99']:.3f} ms: {f['speedup_p50']:.1f}x"
+            )
 
 
 if __name__ == "__main__":
