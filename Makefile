@@ -22,12 +22,14 @@ $(STAMP): pyproject.toml
 
 ext: $(EXT_STAMP)
 
-# g++ and cmake from Debian when missing (as root); DAQP's C sources from its PyPI sdist (the
-# release the Python path solves with), checked against its hash
+# g++, cmake and the Python headers from Debian when missing (as root); DAQP's C sources from
+# its PyPI sdist (the release the Python path solves with), checked against its hash
+PY_HEADERS = $(BIN)/python -c "import os, sysconfig; \
+  raise SystemExit(not os.path.exists(sysconfig.get_paths()['include'] + '/Python.h'))"
 $(EXT_STAMP): $(STAMP) $(wildcard csrc/*)
-	@if ! command -v g++ >/dev/null || ! command -v cmake >/dev/null; then \
-	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq g++ cmake; \
-	  else echo "error: the fast path needs g++ and cmake (apt-get install g++ cmake)"; exit 1; fi; \
+	@if ! command -v g++ >/dev/null || ! command -v cmake >/dev/null || ! $(PY_HEADERS); then \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq g++ cmake python3-dev; \
+	  else echo "error: the fast path needs g++, cmake and python3-dev (apt-get install them)"; exit 1; fi; \
 	fi
 	@if [ ! -d $(BUILD)/$(DAQP)/csrc ]; then \
 	  mkdir -p $(BUILD) && $(BIN)/pip download --quiet --no-deps --no-binary :all: \

@@ -34,7 +34,7 @@ add_library(pinocchio_wheel INTERFACE)
 target_include_directories(pinocchio_wheel SYSTEM INTERFACE "${CMEEL_PREFIX}/include"
                                                             "${EIGEN_INCLUDE_DIR}")
 target_compile_definitions(pinocchio_wheel INTERFACE
-  PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION PINOCCHIO_WITH_HPP_FCL
+  PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION PINOCCHIO_WITH_HPP_FCL COAL_DISABLE_HPP_FCL_WARNINGS
   BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30)
 target_link_libraries(pinocchio_wheel INTERFACE "${PINOCCHIO_DEFAULT_LIB}"
                                                 "${BOOST_SERIALIZATION_LIB}")
