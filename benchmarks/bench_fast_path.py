@@ -5,8 +5,10 @@ For the R1 and the G1, on episodes of the main shard: the control loop of
 state, torque QP on the measured state, 5 physics steps of 2 ms with the torques held), run
 once with the Python classes and once with the fast ones. Per control step [ms]: each QP and
 both together (median, p99), the 5 physics steps, and the ratio (physics + both QPs) / physics,
-the loop's floor over bare physics (the rollout's own bookkeeping comes on top). Goals: both QPs
-together < 0.25 ms at p99 and well under 0.1 ms at the median. Also a profile of one Python
+the loop's floor over bare physics (the rollout's own bookkeeping comes on top). Then the real
+:func:`~ambit_lab.control.rollout.rollout` with the fast classes swapped in for this benchmark
+only: its wall time over its bare physics (goal: at most 2.0x). Goals on the QPs: both together
+< 0.25 ms at p99 and well under 0.1 ms at the median. Also a profile of one Python
 diff-IK step (where its time goes) beside the C++ split. Run with ``OPENBLAS_NUM_THREADS=1``
 on a shared machine (numpy's BLAS threads otherwise stall the Python path by milliseconds).
 Usage: ``python benchmarks/bench_fast_path.py [--episodes N] [--json]``.
@@ -24,6 +26,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+import ambit_lab.control.rollout as rollout_module
 from ambit_lab.control import WholeBodyIK, hand_references
 from ambit_lab.control.fast import FastTorqueQP, FastWholeBodyIK
 from ambit_lab.control.torque_qp import TorqueQP
@@ -138,6 +141,25 @@ def profile_python_step(robot: Robot, task: Task, repeats: int = 2) -> dict[str,
     return out
 
 
+def rollout_ratio(robot: Robot, tasks: list[Task], fast: bool) -> dict[str, float]:
+    """The real rollout (B1, torque executor) with the Python or the fast classes: median wall
+    time, bare physics and their ratio over the episodes."""
+    saved = rollout_module.WholeBodyIK, rollout_module.TorqueQP
+    if fast:  # swapped in here only: rollout.py itself is not changed
+        rollout_module.WholeBodyIK, rollout_module.TorqueQP = FastWholeBodyIK, FastTorqueQP  # type: ignore[misc]
+    try:
+        recs = [rollout_module.rollout(robot, task, "b1") for task in tasks]
+    finally:
+        rollout_module.WholeBodyIK, rollout_module.TorqueQP = saved  # type: ignore[misc]
+    wall = np.array([r.meta["wall_time_s"] for r in recs])
+    bare = np.array([r.meta["bare_physics_s"] for r in recs])
+    return {
+        "rollout_s_median": float(np.median(wall)),
+        "bare_physics_s_median": float(np.median(bare)),
+        "ratio_to_bare_physics": float(np.median(wall / bare)),
+    }
+
+
 def bench(name: str, episodes: int) -> dict[str, Any]:
     robot = load_robot(name)
     shard = make_shard(name, TaskSuiteCfg(), seed=0, count=episodes)
@@ -145,10 +167,13 @@ def bench(name: str, episodes: int) -> dict[str, Any]:
     for task in shard.tasks():  # alternate, so that both see the same machine load
         py.append(control_loop(robot, task, fast=False))
         fa.append(control_loop(robot, task, fast=True))
+    tasks = list(shard.tasks())
     return {
         "episodes": episodes,
         "python": stats(py),
         "fast": stats(fa),
+        "rollout_python": rollout_ratio(robot, tasks, fast=False),
+        "rollout_fast": rollout_ratio(robot, tasks, fast=True),
         "profile": profile_python_step(robot, shard.task(0)),
     }
 
@@ -172,6 +197,12 @@ def main() -> None:
                 f"{s['both_qps_ms_p50']:.4f}/{s['both_qps_ms_p99']:.4f} ms (p50/p99); physics "
                 f"{s['physics_ms_p50']:.4f} ms; (physics + QPs) / physics "
                 f"{s['ratio_physics_plus_qps']:.2f}x ({s['steps']} steps)"
+            )
+        for path in ("python", "fast"):
+            rr = r[f"rollout_{path}"]
+            print(
+                f"{name} rollout() {path:6s}: {rr['rollout_s_median']:.3f} s, bare physics "
+                f"{rr['bare_physics_s_median']:.3f} s, ratio {rr['ratio_to_bare_physics']:.2f}x"
             )
         p = r["profile"]
         print(

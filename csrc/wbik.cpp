@@ -131,7 +131,7 @@ int Wbik::solve_qp(int n_rows) {
 WbikOut Wbik::step_qp(const Vec& q, const double* T_hands, const double* tw_hands, bool soft,
                       const Mat4& T_body, const Eigen::Vector2d& waist_body,
                       const Vec6& tw_body, const Eigen::Vector2d& waist_rate_body) {
-  if (!has_reset_) throw std::runtime_error("reset(q0) must be called before step()");
+  if (!has_reset_) throw std::runtime_error("FastWholeBodyIK.reset(q0) must be called before step()");
   const auto t0 = Clock::now();
   const double dt = p_.dt;
   pinocchio::computeJointJacobians(model_, data_, q);
@@ -318,7 +318,7 @@ void Wbik::project_feet(Vec& q) {
 
 WbikOut Wbik::step_prescribed(const Vec& q, const double* T_hands, const double* tw_hands,
                               const Mat4& T_next, const Eigen::Vector2d& waist_next) {
-  if (!has_reset_) throw std::runtime_error("reset(q0) must be called before step()");
+  if (!has_reset_) throw std::runtime_error("FastWholeBodyIK.reset(q0) must be called before step()");
   const auto t0 = Clock::now();
   const double dt = p_.dt;
   pinocchio::computeJointJacobians(model_, data_, q);
