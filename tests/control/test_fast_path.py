@@ -158,20 +158,24 @@ def test_diff_ik_equal_python_on_g1(g1: Robot) -> None:
 def test_diff_ik_fallbacks_equal_python(r1: Robot, r1_tasks: list[Task]) -> None:
     """Infeasible steps take the same fallback with the same solution: a previous pelvis
     velocity far above the speed cap makes the acceleration slabs contradictory (status -1,
-    the acceleration cap dropped); joint-limit margins wider than the ranges make every joint
-    bound and leg row contradictory (status -3, x = 0)."""
+    the acceleration cap dropped); the pelvis 10 cm off its anchored pose makes the feet's
+    correction drive the CoM out faster than the caps can compensate (status -2, the CoM rows
+    dropped too); joint-limit margins wider than the ranges make every joint bound and leg row
+    contradictory (status -3, x = 0)."""
     task = r1_tasks[0]
     t = task.control_times_s(WbikCfg().dt_s)
     hands = hand_references(r1, task, t, r1.q_home)
-    cases = [
-        (WbikCfg(), np.array([1.0, 0.0, 0.0]), -1),
-        (WbikCfg(joint_limit_margin_rad=5.0), None, -3),
+    cases = [  # (cfg, previous pelvis velocity [m/s], pelvis offset [m], expected status)
+        (WbikCfg(), np.array([1.0, 0.0, 0.0]), 0.0, -1),
+        (WbikCfg(), None, -0.1, -2),
+        (WbikCfg(joint_limit_margin_rad=5.0), None, 0.0, -3),
     ]
-    for cfg, v_prev, expected in cases:
+    for cfg, v_prev, dx, expected in cases:
         py, fa = WholeBodyIK(r1, cfg), FastWholeBodyIK(r1, cfg)
+        py.reset(r1.q_home.copy())
+        fa.reset(r1.q_home.copy())
         q = r1.q_home.copy()
-        py.reset(q)
-        fa.reset(q)
+        q[0] += dx
         if v_prev is not None:
             py.v_pelvis_prev = v_prev.copy()
             fa.v_pelvis_prev = v_prev.copy()
