@@ -17,7 +17,6 @@ import time
 import numpy as np
 
 from ambit_lab.control import WholeBodyIK, hand_references
-from ambit_lab.control.wbik import HandsRef
 from ambit_lab.model import load_robot
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, sample_task
@@ -71,7 +70,7 @@ def bench_fast(name: str, repeats: int = 3) -> dict[str, float]:
         py.reset(q)
         fast.reset(q)
         for k in range(len(t) - 1):
-            hands: HandsRef = refs.at(k)
+            hands = refs.at(k)
             t0 = time.perf_counter()
             q_fast = fast.step(q, hands, "b1").q_next
             t1 = time.perf_counter()
