@@ -32,7 +32,7 @@ $(EXT_STAMP): $(STAMP) $(wildcard csrc/*)
 	  else echo "error: the fast path needs g++, cmake and python3-dev (apt-get install them)"; exit 1; fi; \
 	fi
 	@if [ ! -d $(BUILD)/$(DAQP)/csrc ]; then \
-	  mkdir -p $(BUILD) && $(BIN)/pip download --quiet --no-deps --no-binary :all: \
+	  mkdir -p $(BUILD) && $(BIN)/pip download --quiet --no-deps --no-binary daqp \
 	    daqp==$(DAQP_VERSION) -d $(BUILD) && \
 	  echo "$(DAQP_SHA256)  $(BUILD)/$(DAQP).tar.gz" | sha256sum -c --quiet && \
 	  tar -xzf $(BUILD)/$(DAQP).tar.gz -C $(BUILD); \
