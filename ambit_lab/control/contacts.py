@@ -32,33 +32,47 @@ class ContactScanner:
     def __init__(self, robot: Robot, model: mujoco.MjModel) -> None:
         self.model = model
         self.floor = model.geom("floor").id
-        feet = {model.body(f.body).id for f in robot.cfg.feet}
-        self.foot_of_body = {model.body(f.body).id: i for i, f in enumerate(robot.cfg.feet)}
-        self.foot_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] in feet}
+        foot_of_body = {model.body(f.body).id: i for i, f in enumerate(robot.cfg.feet)}
+        # per geom: the foot it belongs to (0 left, 1 right) or -1
+        self._foot_of_geom = np.array(
+            [foot_of_body.get(int(b), -1) for b in model.geom_bodyid], dtype=int
+        )
+        self._body_of_geom = model.geom_bodyid.astype(int)
         self._f6 = np.zeros(6)
 
     def body_name(self, body: int) -> str:
         return str(self.model.body(body).name)
 
     def scan(self, data: mujoco.MjData) -> ContactScan:
-        """Per-foot forces, robot-robot pairs and floor touches of the current contacts."""
+        """Per-foot forces, robot-robot pairs and floor touches of the current contacts
+        (array operations over MuJoCo's contact list; forces only for the foot contacts)."""
         f_feet = np.zeros((2, 3))
-        pairs: dict[tuple[int, int], float] = {}
-        non_foot_floor = False
-        body_of = self.model.geom_bodyid
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if self.floor in (g1, g2):
-                other = g2 if g1 == self.floor else g1
-                if other not in self.foot_geoms:
-                    non_foot_floor = True
-                    continue
-                mujoco.mj_contactForce(self.model, data, i, self._f6)
-                f_world = c.frame.reshape(3, 3).T @ self._f6[:3]  # geom1 on geom2, world axes
-                sign = 1.0 if g2 == other else -1.0
-                f_feet[self.foot_of_body[int(body_of[other])]] += sign * f_world
-            else:
-                a, b = sorted((int(body_of[g1]), int(body_of[g2])))
-                pairs[a, b] = max(pairs.get((a, b), -np.inf), -float(c.dist))
-        return ContactScan(f_feet, [(a, b, d) for (a, b), d in pairs.items()], non_foot_floor)
+        n = data.ncon
+        if n == 0:
+            return ContactScan(f_feet, [], False)
+        con = data.contact
+        geom = con.geom[:n]  # (n, 2)
+        g1_floor = geom[:, 0] == self.floor
+        on_floor = g1_floor | (geom[:, 1] == self.floor)
+        other = np.where(g1_floor, geom[:, 1], geom[:, 0])
+        foot = self._foot_of_geom[other]
+        non_foot_floor = bool(np.any(on_floor & (foot < 0)))
+        idx = np.flatnonzero(on_floor & (foot >= 0))
+        if len(idx):
+            f_local = np.empty((len(idx), 3))
+            for j, i in enumerate(idx):
+                mujoco.mj_contactForce(self.model, data, int(i), self._f6)
+                f_local[j] = self._f6[:3]
+            frames = con.frame[idx].reshape(-1, 3, 3)
+            f_world = np.einsum("kji,kj->ki", frames, f_local)  # geom1 on geom2, world axes
+            sign = np.where(g1_floor[idx], 1.0, -1.0)  # the force on the foot
+            np.add.at(f_feet, foot[idx], sign[:, None] * f_world)
+        pairs: list[tuple[int, int, float]] = []
+        robot = np.flatnonzero(~on_floor)
+        if len(robot):
+            deepest: dict[tuple[int, int], float] = {}
+            bodies = np.sort(self._body_of_geom[geom[robot]], axis=1)
+            for (a, b), dist in zip(bodies.tolist(), con.dist[robot].tolist(), strict=True):
+                deepest[a, b] = max(deepest.get((a, b), -np.inf), -dist)
+            pairs = [(a, b, d) for (a, b), d in deepest.items()]
+        return ContactScan(f_feet, pairs, non_foot_floor)

@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from ambit_lab.control import fast
 from ambit_lab.control.body_reference import BodyReference, HoldReference
 from ambit_lab.control.config import MODES, Mode, WbikCfg
 from ambit_lab.control.contacts import ContactScanner
@@ -52,6 +53,24 @@ from ambit_lab.tasks import Task
 
 Executor = Literal["torque", "pd", "kinematic"]
 EXECUTORS: tuple[str, ...] = ("torque", "pd", "kinematic")
+#: Which implementation solves the two QPs: ``fast`` (the compiled extension of
+#: :mod:`ambit_lab.control.fast`, same solutions to round-off), ``python`` (the reference), or
+#: ``auto`` (fast when it is built).
+Backend = Literal["auto", "fast", "python"]
+BACKENDS: tuple[str, ...] = ("auto", "fast", "python")
+
+
+def resolve_backend(backend: Backend) -> Literal["fast", "python"]:
+    """The backend that ``backend`` names here: ``auto`` is ``fast`` when the extension loads."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; backends: {', '.join(BACKENDS)}")
+    if backend == "python":
+        return "python"
+    if fast.available():
+        return "fast"
+    if backend == "fast":
+        raise ImportError(fast.build_hint())
+    return "python"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -73,6 +92,7 @@ class RolloutCfg:
     fall_tilt_deg: float = 30.0  # pelvis orientation this far from its reference: fallen
     stop_after_fall_s: float = 0.3  # keep simulating this long after a fall, then stop
     tau_saturation_frac: float = 0.99  # |tau| at this share of its limit counts as saturated
+    backend: Backend = "auto"  # who solves the QPs (see BACKENDS); the record says which ran
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -166,8 +186,14 @@ class Simulation:
         self.cfg = cfg or RolloutCfg()
         self.changes, self.push = changes, push
         self.dt_s = self.cfg.wbik.dt_s
-        self.ik = WholeBodyIK(robot, self.cfg.wbik)
-        self.tq = TorqueQP(robot, self.cfg.torque) if executor == "torque" else None
+        self.backend = resolve_backend(self.cfg.backend)
+        ik_cls, tq_cls = (
+            (fast.FastWholeBodyIK, fast.FastTorqueQP)
+            if self.backend == "fast"
+            else (WholeBodyIK, TorqueQP)
+        )
+        self.ik: WholeBodyIK = ik_cls(robot, self.cfg.wbik)
+        self.tq: TorqueQP | None = tq_cls(robot, self.cfg.torque) if executor == "torque" else None
         self.pin_data = robot.pin_model.createData()
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
@@ -453,6 +479,7 @@ class Simulation:
             "duration_s": task.duration_s,
             "mode": self.mode,
             "executor": self.executor,
+            "backend": self.backend,
             "changes": [asdict(c) | {"type": type(c).__name__} for c in self.changes],
             "push": asdict(self.push) if self.push is not None else None,
             "cfg": asdict(self.cfg),
