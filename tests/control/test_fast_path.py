@@ -13,12 +13,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ambit_lab.control import Mode, Strategy, WbikCfg, WholeBodyIK, hand_references
+from ambit_lab.control import (
+    BodyRef,
+    BodyState,
+    Mode,
+    Strategy,
+    WbikCfg,
+    WholeBodyIK,
+    hand_references,
+)
 from ambit_lab.control import fast as fast_path
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.rollout import rollout
 from ambit_lab.control.torque_qp import TorqueQP, TorqueQpCfg
-from ambit_lab.control.track import _body_state
 from ambit_lab.control.wbik import HandsRef, StepResult
 from ambit_lab.model import Robot
 from ambit_lab.tasks import Task, TaskSuiteCfg, make_shard
@@ -85,6 +92,12 @@ def _drive(
         qs.append(q)
         status.append(a.status)
     return worst, np.array(qs), np.array(status)
+
+
+def _body_state(ref: BodyRef, k: int) -> BodyState:
+    return BodyState(
+        ref.T_world_pelvis[k], ref.waist_rad[k], ref.twist_world[k], ref.waist_radps[k]
+    )
 
 
 def _delayed_plan(robot: Robot, qs: np.ndarray, dt_s: float, delay_steps: int = 20) -> Strategy:

@@ -13,12 +13,15 @@ from ambit_lab.control import (
     BlendReference,
     HoldReference,
     PlanReference,
+    RolloutCfg,
     Simulation,
     Strategy,
+    fast,
 )
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.strategy import STRATEGY_DT_S
 from ambit_lab.control.track import track
+from ambit_lab.control.validity import validity_all
 from ambit_lab.model import Robot
 from ambit_lab.tasks import HandTrajectory, Task
 
@@ -167,3 +170,21 @@ def test_simulations_side_by_side_in_threads(
         th.join()
     np.testing.assert_array_equal(out[0], alone[0])
     np.testing.assert_array_equal(out[1], alone[1])
+
+
+@pytest.mark.skipif(not fast.available(), reason=fast.build_hint() or "fast path built")
+def test_fast_and_python_backends_give_the_same_rollout(
+    r1: Robot, plans: tuple[PlanReference, PlanReference]
+) -> None:
+    """A soft-mode full-dynamics rollout with the compiled QPs follows the Python reference's
+    trajectory to round-off (no chaotic divergence over 3 s) with the same labels."""
+    task = _task()
+    recs = {
+        b: _run(Simulation(r1, "soft", cfg=RolloutCfg(backend=b)), task, lambda t: plans[1])
+        for b in ("python", "fast")
+    }
+    assert recs["fast"].meta["backend"] == "fast" and recs["python"].meta["backend"] == "python"
+    np.testing.assert_allclose(recs["fast"].q, recs["python"].q, atol=1e-8)
+    np.testing.assert_allclose(recs["fast"].tau_nm, recs["python"].tau_nm, atol=1e-6)
+    labels = [{k: v.valid for k, v in validity_all(recs[b], r1).items()} for b in recs]
+    assert labels[0] == labels[1]
