@@ -11,8 +11,7 @@ from ambit_lab.oracle.descriptors import (
     raw_descriptor,
 )
 from ambit_lab.oracle.exceptions import OracleError, OracleInputError
-from ambit_lab.oracle.kmeans import KMeansResult, kmeans
-from ambit_lab.oracle.structure import silhouette_k2, twonn_dimension
+from ambit_lab.oracle.structure import kmeans_labels, silhouette_k2, twonn_dimension
 
 __all__ = [
     "DEDUP_THRESHOLD",
@@ -20,13 +19,12 @@ __all__ = [
     "DESCRIPTOR_UNITS",
     "N_DESCRIPTORS",
     "DescriptorScales",
-    "KMeansResult",
     "OracleError",
     "OracleInputError",
     "Selection",
     "descriptor",
     "farthest_point_selection",
-    "kmeans",
+    "kmeans_labels",
     "mode_count",
     "raw_descriptor",
     "silhouette_k2",

@@ -7,17 +7,18 @@ strength.
   fitted by least squares to the empirical CDF ``F(mu_(i)) = i / M`` after discarding the 10%
   largest ratios (as Facco et al. do).
 - :func:`silhouette_k2`: the mean silhouette of the best k-means clustering with k = 2
-  (the paper reports 0.33: weak cluster structure).
+  (the paper reports 0.33: weak cluster structure); k-means and the silhouette are
+  scikit-learn's (``KMeans`` with k-means++ seeding and restarts, ``silhouette_score``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.spatial.distance import cdist
+from sklearn.cluster import KMeans
+from sklearn.metrics import silhouette_score
 
 from ambit_lab.oracle.exceptions import OracleInputError
-from ambit_lab.oracle.kmeans import kmeans
 
 
 def _points(X: np.ndarray) -> np.ndarray:
@@ -62,6 +63,20 @@ def twonn_dimension(X: np.ndarray, discard_fraction: float = 0.1) -> float:
     return float(x @ y) / xx
 
 
+def kmeans_labels(X: np.ndarray, k: int, seed: int = 0, n_init: int = 10) -> np.ndarray:
+    """Cluster labels (M,) in ``0 .. k-1`` of the best of ``n_init`` k-means++ restarts of
+    scikit-learn's ``KMeans`` (deterministic given ``seed``).
+
+    Raises:
+        OracleInputError: on non-finite points or k outside [1, M].
+    """
+    X = _points(X)
+    if not 1 <= k <= len(X):
+        raise OracleInputError("k", f"must lie in [1, M = {len(X)}]; got {k}")
+    km = KMeans(n_clusters=k, n_init=max(1, n_init), random_state=seed)
+    return km.fit_predict(X).astype(int)
+
+
 def silhouette_k2(
     X: np.ndarray, seed: int = 0, n_init: int = 10, sample_size: int | None = None
 ) -> float:
@@ -84,22 +99,12 @@ def silhouette_k2(
     X = _points(X)
     if len(X) < 2 or len(np.unique(X, axis=0)) < 2:
         raise OracleInputError("X", "silhouette needs at least 2 distinct points")
-    labels = kmeans(X, 2, seed=seed, n_init=n_init).labels
+    labels = kmeans_labels(X, 2, seed=seed, n_init=n_init)
+    if len(np.unique(labels)) < 2:  # every point at one centre: no second cluster to compare
+        return 0.0
     if sample_size is not None and sample_size < len(X):
         idx = np.random.default_rng(seed).choice(len(X), size=sample_size, replace=False)
         X, labels = X[idx], labels[idx]
-    onehot = np.eye(2)[labels]  # (M, 2)
-    counts = onehot.sum(axis=0)  # (2,)
-    s = np.zeros(len(X))
-    for start in range(0, len(X), 1024):  # (chunk, M) distances at a time
-        rows = slice(start, start + 1024)
-        D = cdist(X[rows], X)
-        sums = D @ onehot  # (chunk, 2): total distance to each cluster
-        own = labels[rows]
-        n_own = counts[own]
-        a = sums[np.arange(len(own)), own] / np.maximum(n_own - 1, 1)
-        b = sums[np.arange(len(own)), 1 - own] / np.maximum(counts[1 - own], 1)
-        denom = np.maximum(a, b)
-        ok = (n_own > 1) & (denom > 0)
-        s[rows] = np.where(ok, (b - a) / np.where(denom > 0, denom, 1.0), 0.0)
-    return float(s.mean())
+        if len(np.unique(labels)) < 2:
+            return 0.0
+    return float(silhouette_score(X, labels))

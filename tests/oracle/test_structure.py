@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ambit_lab.oracle import OracleInputError, kmeans, silhouette_k2, twonn_dimension
+from ambit_lab.oracle import OracleInputError, kmeans_labels, silhouette_k2, twonn_dimension
 
 
 def _torus_4d_in_20d(m: int = 2000, seed: int = 0) -> np.ndarray:
@@ -47,10 +47,13 @@ def _blobs(seed: int = 0) -> np.ndarray:
 
 
 def test_kmeans_separates_two_blobs() -> None:
-    """k-means with k = 2 puts each of two far-apart blobs in its own cluster."""
-    res = kmeans(_blobs(), 2, seed=0)
-    assert len(set(res.labels[:150])) == 1 and len(set(res.labels[150:])) == 1
-    assert res.labels[0] != res.labels[-1]
+    """k-means (scikit-learn) with k = 2 puts each of two far-apart blobs in its own cluster;
+    k outside [1, M] is refused."""
+    labels = kmeans_labels(_blobs(), 2, seed=0)
+    assert len(set(labels[:150])) == 1 and len(set(labels[150:])) == 1
+    assert labels[0] != labels[-1]
+    with pytest.raises(OracleInputError, match="k"):
+        kmeans_labels(_blobs()[:3], 4)
 
 
 def test_silhouette_high_for_blobs_low_for_a_cube() -> None:
@@ -64,7 +67,7 @@ def test_silhouette_matches_the_definition() -> None:
     """On a small set the chunked silhouette equals a point-by-point evaluation of the
     definition for the same clustering, and is deterministic given the seed."""
     X = np.random.default_rng(4).normal(size=(60, 4))
-    labels = kmeans(X, 2, seed=7).labels
+    labels = kmeans_labels(X, 2, seed=7)
     D = np.linalg.norm(X[:, None] - X[None], axis=-1)
     s = []
     for i in range(len(X)):
