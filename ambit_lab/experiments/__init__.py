@@ -1,0 +1,1 @@
+"""Experiments (paper Sec. V): scales, metrics and the runners that write results/."""
