@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ambit_lab.cli import control, hardware, learn, oracle, robots, tasks
+from ambit_lab.cli import control, experiments, hardware, learn, oracle, robots, tasks
 from ambit_lab.cli.app import app_cmd
 
 app = typer.Typer(
@@ -17,6 +17,7 @@ app.add_typer(robots.app, name="robots")
 app.add_typer(tasks.app, name="tasks")
 app.add_typer(oracle.app, name="oracle")
 app.add_typer(hardware.app, name="hw")
+app.add_typer(experiments.app, name="exp")
 app.command("app")(app_cmd)
 app.command("track")(control.track_cmd)
 app.command("rollout")(control.rollout_cmd)

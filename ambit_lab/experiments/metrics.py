@@ -204,7 +204,9 @@ def oracle_clusters(X_oracle: np.ndarray, k: int, seed: int = 0) -> Clusters:
     k = int(min(max(k, 1), len(np.unique(X, axis=0))))
     labels = kmeans_labels(X, k, seed=seed)
     centroids = np.stack([X[labels == j].mean(axis=0) for j in range(k)])
-    radii = np.array([np.linalg.norm(X[labels == j] - centroids[j], axis=1).max() for j in range(k)])
+    radii = np.array(
+        [np.linalg.norm(X[labels == j] - centroids[j], axis=1).max() for j in range(k)]
+    )
     return Clusters(centroids=centroids, radii=radii, labels=labels)
 
 

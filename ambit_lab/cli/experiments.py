@@ -1,0 +1,142 @@
+"""``ambit exp``: the experiment runners (resumable) and the model set they need."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+
+from ambit_lab.cli.common import console, err_console, fail
+
+app = typer.Typer(
+    help="Experiments of the paper (Sec. V): run, resume, tables.", no_args_is_help=True
+)
+
+
+@app.command("run")
+def run_cmd(
+    experiment: Annotated[Literal["e1e2"], typer.Argument(help="Which experiment.")],
+    data: Annotated[
+        Path, typer.Option("--data", help="Oracle dataset the models were trained on.")
+    ],
+    ckpt_dir: Annotated[
+        Path,
+        typer.Option(
+            "--ckpt-dir",
+            help="Folder with cvae.pt, flow.pt, fm.pt, regressor.pt, cvae_nopreview.pt "
+            "(missing ones are skipped).",
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Output folder (created, or resumed).")],
+    robot: Annotated[str, typer.Option("--robot", help="Robot; checkpoints must match.")] = "r1",
+    scale: Annotated[
+        Literal["tiny", "small", "paper"], typer.Option("--scale", help="Episodes, K, resamples.")
+    ] = "small",
+    narrow_data: Annotated[
+        Path | None,
+        typer.Option("--narrow-data", help="Oracle dataset of the narrow shard (second set)."),
+    ] = None,
+    k: Annotated[
+        int | None, typer.Option("--k", help="Samples per episode (default: scale).")
+    ] = None,
+    episodes: Annotated[
+        int | None, typer.Option("--episodes", help="Episodes per set at most (default: scale).")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Sampling and bootstrap seed.")] = 0,
+    workers: Annotated[int, typer.Option("--workers", help="Rollout processes.")] = 1,
+) -> None:
+    """Run E1/E2 (precision, P(>=1 valid of K), coverage, MMD^2, with 95% bootstrap CIs) on the
+    checkpoints' held-out test split, and on the narrow shard when given; write
+    OUT/table_e1e2.json, OUT/table_e1e2.md and OUT/fig_e1.html. Re-running the same command
+    resumes: finished (model, episode) results are kept."""
+    from ambit_lab.experiments.e1e2 import TABLE_MD, E1E2Cfg, models_in_dir, run_e1e2
+    from ambit_lab.experiments.exceptions import ExperimentError
+    from ambit_lab.learn import LearnError
+    from ambit_lab.oracle.dataset import DatasetError
+
+    del experiment  # one experiment so far
+    models, missing = models_in_dir(ckpt_dir)
+    for name in missing:
+        err_console.print(f"note: {ckpt_dir}: no checkpoint for {name}, skipped")
+    if not models:
+        fail(f"{ckpt_dir}: none of the model checkpoints is there (`ambit exp train-models`)")
+    try:
+        cfg = E1E2Cfg(
+            robot=robot,
+            data=str(data),
+            narrow_data=None if narrow_data is None else str(narrow_data),
+            models=models,
+            scale=scale,
+            k=k,
+            n_episodes=episodes,
+            seed=seed,
+            workers=workers,
+        )
+        result = run_e1e2(out, cfg)
+    except (ExperimentError, LearnError, DatasetError, OSError) as err:
+        fail(err)
+    console.print((out / TABLE_MD).read_text().split("## Definitions")[0].rstrip())
+    t = result["timing"]
+    console.print(
+        f"{t['rollouts_this_run']} rollouts this run in {t['jobs_s']:.1f} s -> {out}/table_e1e2.*, "
+        f"{out}/fig_e1.html"
+    )
+
+
+@app.command("train-models")
+def train_models_cmd(
+    data: Annotated[Path, typer.Option("--data", help="An oracle dataset folder.")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for the checkpoints.")],
+    seed: Annotated[int, typer.Option("--seed", help="Training seed.")] = 0,
+    scale: Annotated[
+        Literal["tiny", "small", "paper"],
+        typer.Option(
+            "--scale", help="tiny: 5 epochs (a smoke test); small/paper: 300, patience 30."
+        ),
+    ] = "small",
+    shard: Annotated[
+        Path | None, typer.Option("--shard", help="The task shard (default: the manifest's).")
+    ] = None,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Retrain existing ones.")] = False,
+    threads: Annotated[int, typer.Option("--threads", help="torch CPU threads.")] = 1,
+) -> None:
+    """Train the five E1/E2 models (CVAE, flow, flow matching, regressor, no-preview CVAE) on
+    one dataset, seed and split; write OUT/<name>.pt and OUT/<name>.json. Existing checkpoints
+    are kept unless --overwrite."""
+    import math
+    import time
+
+    import torch
+
+    from ambit_lab.experiments.exceptions import ExperimentError
+    from ambit_lab.experiments.train_models import train_model_set
+    from ambit_lab.learn import EpochStats, LearnError
+    from ambit_lab.model import ModelError
+    from ambit_lab.oracle.dataset import DatasetError
+
+    torch.set_num_threads(threads)
+    t0 = time.perf_counter()
+
+    def on_model(name: str, what: str) -> None:
+        console.print(f"{name}: {what} ({time.perf_counter() - t0:.1f} s)")
+
+    def on_epoch(name: str, e: EpochStats) -> None:
+        if e.epoch % 25 == 0:
+            val = "-" if math.isnan(e.val_loss) else f"{e.val_loss:.4g}"
+            console.print(f"  {name} epoch {e.epoch:4d}  loss {e.train_loss:.4g}  val {val}")
+
+    try:
+        paths = train_model_set(
+            data,
+            out,
+            seed=seed,
+            scale=scale,
+            shard=shard,
+            overwrite=overwrite,
+            on_model=on_model,
+            on_epoch=on_epoch,
+        )
+    except (ExperimentError, LearnError, DatasetError, ModelError, OSError, KeyError) as err:
+        fail(err)
+    console.print(f"{len(paths)} checkpoints in {out}: {', '.join(p.name for p in paths.values())}")
