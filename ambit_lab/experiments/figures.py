@@ -105,4 +105,34 @@ def e1_fan_figure(out: Path, result: dict[str, Any], set_name: str = "main") -> 
     return fig
 
 
-__all__ = ["e1_fan_figure", "fan_episode"]
+def plans_figure(
+    t_s: np.ndarray, z_dev: np.ndarray, valid: np.ndarray | None = None, title: str = ""
+) -> go.Figure:
+    """K sampled body plans (K, N, 8) over time: pelvis lateral position and waist yaw; with
+    ``valid`` (K,) each plan is solid (valid) or dotted (invalid), else all solid."""
+    fig = make_subplots(
+        rows=2, cols=1, shared_xaxes=True, row_titles=["pelvis lateral [cm]", "waist yaw [deg]"]
+    )
+    for i, z in enumerate(np.asarray(z_dev)):
+        ok = True if valid is None else bool(valid[i])
+        for row, (coord, unit) in enumerate(((PELVIS_Y, 100.0), (WAIST_YAW, np.degrees(1.0)))):
+            fig.add_trace(
+                go.Scatter(
+                    x=t_s,
+                    y=z[:, coord] * unit,
+                    mode="lines",
+                    line={"color": COLOURS["cvae"], "dash": "solid" if ok else "dot"},
+                    name=f"sample {i}"
+                    + ("" if valid is None else f" ({'valid' if ok else 'invalid'})"),
+                    legendgroup=str(i),
+                    showlegend=row == 0,
+                ),
+                row=row + 1,
+                col=1,
+            )
+    fig.update_xaxes(title_text="time [s]", row=2, col=1)
+    fig.update_layout(title=title, height=600)
+    return fig
+
+
+__all__ = ["e1_fan_figure", "fan_episode", "plans_figure"]
