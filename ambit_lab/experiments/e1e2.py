@@ -410,7 +410,7 @@ def eval_sets(cfg: E1E2Cfg, ckpts: dict[str, Checkpoint]) -> list[EvalSet]:
                 f"{name} set: episodes {missing} have no file in {data} (is it the dataset the "
                 "checkpoints were trained on?)"
             )
-        chosen = []
+        chosen: list[int] = []
         for e in candidates:
             if len(chosen) >= cfg.max_episodes:
                 break

@@ -43,6 +43,14 @@ MODEL_SET: dict[str, tuple[str, bool]] = {
 }
 
 
+def _named(
+    on_epoch: Callable[[str, EpochStats], None] | None, name: str
+) -> Callable[[EpochStats], None] | None:
+    if on_epoch is None:
+        return None
+    return lambda e: on_epoch(name, e)
+
+
 def train_model_set(
     data: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
@@ -103,10 +111,7 @@ def train_model_set(
             )
             datasets[preview] = build_dataset(data, home, dcfg, shard=task_shard)
         ckpt, _ = train_on_dataset(
-            datasets[preview],
-            kind,
-            cfg=cfg,
-            on_epoch=None if on_epoch is None else (lambda e, n=name: on_epoch(n, e)),
+            datasets[preview], kind, cfg=cfg, on_epoch=_named(on_epoch, name)
         )
         save_checkpoint(ckpt, path)
         summary = {
