@@ -435,10 +435,11 @@ def plan_jobs(
     jobs = []
     for s in sets:
         files = done_episodes(Path(s.data))
+        tasks = {e: read_episode(files[e]).meta["task"] for e in s.episodes}
         for name, ck in ckpts.items():
             k = 1 if ck.kind == "regressor" else cfg.k_samples
             for e in s.episodes:
-                task = read_episode(files[e]).meta["task"]
+                task = tasks[e]
                 jobs.append(
                     Job(
                         set_name=s.name,
