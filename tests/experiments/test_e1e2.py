@@ -24,6 +24,7 @@ from ambit_lab.experiments.e1e2 import (
     run_e1e2,
 )
 from ambit_lab.experiments.exceptions import ExperimentInputError, ResumeMismatchError
+from ambit_lab.experiments.figures import e1_fan_figure
 from ambit_lab.experiments.scale import TINY, get_scale, scale_from_env
 from ambit_lab.experiments.train_models import MODEL_SET, train_model_set
 from ambit_lab.provenance import REPO
@@ -148,6 +149,16 @@ def test_model_set_and_every_model_with_a_narrow_set(tmp_path: Path) -> None:
     assert result["sets"]["narrow"]["episodes"] == [0]
     # the checkpoints' common test split is the main set
     assert result["sets"]["main"]["episodes"] == result["checkpoints"]["cvae"]["test_split"][:1]
+    # the E1 figure: the oracle fan, the regressor's one output and the CVAE's samples
+    fig = e1_fan_figure(tmp_path / "out", result)
+    assert fig is not None
+    names = {str(t.name).split(":")[0] for t in fig.data}
+    assert {"B2 regressor (K = 1)", "CVAE (ours)"} <= names
+    assert any(n.startswith("oracle valid") for n in names)
+    (ep,) = result["sets"]["main"]["episodes"]
+    n_oracle = result["sets"]["main"]["models"]["cvae"]["per_episode"][str(ep)]["oracle_valid"]
+    # two panels: oracle fan + 1 regressor output + K CVAE samples per panel
+    assert len(fig.data) == 2 * (n_oracle + 1 + TINY.e1e2_k)
 
 
 def test_cli_run_e1e2_skips_missing_checkpoints(tmp_path: Path) -> None:
