@@ -21,11 +21,11 @@ def run_cmd(
         Path, typer.Option("--data", help="Oracle dataset the models were trained on.")
     ],
     ckpt_dir: Annotated[
-        Path,
+        list[Path],
         typer.Option(
             "--ckpt-dir",
             help="Folder with cvae.pt, flow.pt, fm.pt, regressor.pt, cvae_nopreview.pt "
-            "(missing ones are skipped).",
+            "(missing ones are skipped); repeat it for models trained with other seeds.",
         ),
     ],
     out: Annotated[Path, typer.Option("--out", help="Output folder (created, or resumed).")],
@@ -56,17 +56,20 @@ def run_cmd(
     from ambit_lab.oracle.dataset import DatasetError
 
     del experiment  # one experiment so far
-    models, missing = models_in_dir(ckpt_dir)
-    for name in missing:
-        err_console.print(f"note: {ckpt_dir}: no checkpoint for {name}, skipped")
-    if not models:
-        fail(f"{ckpt_dir}: none of the model checkpoints is there (`ambit exp train-models`)")
+    models: list[tuple[str, str]] = []
+    for folder in ckpt_dir:
+        found, missing = models_in_dir(folder)
+        for name in missing:
+            err_console.print(f"note: {folder}: no checkpoint for {name}, skipped")
+        if not found:
+            fail(f"{folder}: none of the model checkpoints is there (`ambit exp train-models`)")
+        models += found
     try:
         cfg = E1E2Cfg(
             robot=robot,
             data=str(data),
             narrow_data=None if narrow_data is None else str(narrow_data),
-            models=models,
+            models=tuple(models),
             scale=scale,
             k=k,
             n_episodes=episodes,

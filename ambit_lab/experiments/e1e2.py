@@ -93,7 +93,10 @@ class E1E2Cfg:
         robot: robot name (checkpoints for another robot are refused).
         data: the oracle dataset the models were trained on (main shard).
         narrow_data: an oracle dataset of the narrow-range shard (second evaluation set), or None.
-        models: (name, checkpoint path) pairs; names as in :data:`MODEL_FILES` or any other.
+        models: (name, checkpoint path) pairs; names as in :data:`MODEL_FILES` or any other. A
+            name given several times (different files) is one model trained with several
+            seeds: each checkpoint is evaluated, and an episode's figure is the mean over them
+            (the CI stays over episodes).
         scale: ``tiny``, ``small`` or ``paper`` (:mod:`ambit_lab.experiments.scale`): the
             default episode count, K and bootstrap resamples.
         k: samples per model per episode (None: the scale's; the regressor always gets 1).
@@ -134,9 +137,9 @@ class E1E2Cfg:
         tolerance_column(self.tolerance)
         if not self.models:
             raise ExperimentInputError("models: no checkpoint to evaluate")
-        names = [n for n, _ in self.models]
-        if len(set(names)) != len(names):
-            raise ExperimentInputError(f"models: duplicate names in {names}")
+        pairs = [tuple(m) for m in self.models]
+        if len(set(pairs)) != len(pairs):
+            raise ExperimentInputError(f"models: duplicate (name, checkpoint) pairs in {pairs}")
         if self.k is not None and self.k < 1:
             raise ExperimentInputError(f"k: must be >= 1; got {self.k}")
         if self.n_episodes is not None and self.n_episodes < 1:
@@ -145,6 +148,13 @@ class E1E2Cfg:
             raise ExperimentInputError(
                 f"bootstrap_method: {self.bootstrap_method!r}; methods: BCa, percentile"
             )
+
+    def replicates(self) -> dict[str, list[str]]:
+        """Checkpoint paths per model name, in the order given (replicate 0, 1, ...)."""
+        out: dict[str, list[str]] = {}
+        for name, path in self.models:
+            out.setdefault(name, []).append(path)
+        return out
 
     @property
     def k_samples(self) -> int:
@@ -198,6 +208,7 @@ class Job:
 
     set_name: str
     model: str
+    replicate: int
     ckpt_path: str
     ckpt_sha256: str
     robot: str
@@ -374,7 +385,7 @@ def _solvable(result: EpisodeResult, tolerance: str) -> bool:
     return bool(result.valid[:, tolerance_column(tolerance)].any())
 
 
-def eval_sets(cfg: E1E2Cfg, ckpts: dict[str, Checkpoint]) -> list[EvalSet]:
+def eval_sets(cfg: E1E2Cfg, ckpts: dict[str, list[Checkpoint]]) -> list[EvalSet]:
     """The evaluation sets of a run: ``main`` (the checkpoints' common test split unless
     ``cfg.episodes`` is given) and, with ``cfg.narrow_data``, ``narrow``; each restricted to
     solvable episodes that have a file, the first ``cfg.max_episodes`` in index order.
@@ -384,7 +395,9 @@ def eval_sets(cfg: E1E2Cfg, ckpts: dict[str, Checkpoint]) -> list[EvalSet]:
     """
     out = []
     if cfg.episodes is None:
-        splits = {name: ck.split.test for name, ck in ckpts.items()}
+        splits = {
+            f"{name}[{r}]": ck.split.test for name, cks in ckpts.items() for r, ck in enumerate(cks)
+        }
         first = next(iter(splits.values()))
         differ = [n for n, s in splits.items() if s != first]
         if differ:
@@ -422,40 +435,43 @@ def eval_sets(cfg: E1E2Cfg, ckpts: dict[str, Checkpoint]) -> list[EvalSet]:
     return out
 
 
-def result_path(out: Path, set_name: str, model: str, episode: int) -> Path:
-    return out / set_name / model / f"ep_{episode:06d}.npz"
+def result_path(out: Path, set_name: str, model: str, episode: int, replicate: int = 0) -> Path:
+    """``out/<set>/<model>/ep_NNNNNN.npz`` (replicate 0) or ``ep_NNNNNN_rR.npz``."""
+    suffix = "" if replicate == 0 else f"_r{replicate}"
+    return out / set_name / model / f"ep_{episode:06d}{suffix}.npz"
 
 
 def plan_jobs(
-    out: Path, cfg: E1E2Cfg, sets: list[EvalSet], ckpts: dict[str, Checkpoint]
+    out: Path, cfg: E1E2Cfg, sets: list[EvalSet], ckpts: dict[str, list[Checkpoint]]
 ) -> list[Job]:
-    """Every (set, model, episode) job of the run, finished or not."""
-    paths = dict(cfg.models)
-    shas = {name: _sha256(paths[name]) for name in ckpts}
+    """Every (set, model, replicate, episode) job of the run, finished or not."""
+    replicates = cfg.replicates()
+    shas = {p: _sha256(p) for paths in replicates.values() for p in paths}
     jobs = []
     for s in sets:
         files = done_episodes(Path(s.data))
         tasks = {e: read_episode(files[e]).meta["task"] for e in s.episodes}
-        for name, ck in ckpts.items():
-            k = 1 if ck.kind == "regressor" else cfg.k_samples
-            for e in s.episodes:
-                task = tasks[e]
-                jobs.append(
-                    Job(
-                        set_name=s.name,
-                        model=name,
-                        ckpt_path=paths[name],
-                        ckpt_sha256=shas[name],
-                        robot=cfg.robot,
-                        episode=e,
-                        task=task,
-                        k=k,
-                        t0_s=cfg.t0_s,
-                        seed=episode_seed(cfg.seed, e),
-                        stop_on_failure=cfg.stop_on_failure,
-                        path=str(result_path(out, s.name, name, e)),
+        for name, cks in ckpts.items():
+            for r, (ck, path) in enumerate(zip(cks, replicates[name], strict=True)):
+                k = 1 if ck.kind == "regressor" else cfg.k_samples
+                for e in s.episodes:
+                    jobs.append(
+                        Job(
+                            set_name=s.name,
+                            model=name,
+                            replicate=r,
+                            ckpt_path=path,
+                            ckpt_sha256=shas[path],
+                            robot=cfg.robot,
+                            episode=e,
+                            task=tasks[e],
+                            k=k,
+                            t0_s=cfg.t0_s,
+                            seed=episode_seed(cfg.seed, e),
+                            stop_on_failure=cfg.stop_on_failure,
+                            path=str(result_path(out, s.name, name, e, r)),
+                        )
                     )
-                )
     return jobs
 
 
@@ -511,10 +527,33 @@ def episode_metrics(
     }
 
 
+def _mean_over_replicates(per_rep: list[dict[str, Any]]) -> dict[str, Any]:
+    """One episode's figures averaged over the replicates (None where every one is None)."""
+    if len(per_rep) == 1:
+        return {**per_rep[0], "replicates": 1}
+
+    def mean(values: list[float | None]) -> float | None:
+        x = [v for v in values if v is not None]
+        return float(np.mean(x)) if x else None
+
+    first = per_rep[0]
+    return {
+        "precision": {t: mean([m["precision"][t] for m in per_rep]) for t in TOLERANCE_NAMES},
+        "hit": {t: mean([m["hit"][t] for m in per_rep]) for t in TOLERANCE_NAMES},
+        "coverage": mean([m["coverage"] for m in per_rep]),
+        "mmd2": mean([m["mmd2"] for m in per_rep]),
+        "k": first["k"],
+        "oracle_valid": first["oracle_valid"],
+        "oracle_modes": first["oracle_modes"],
+        "replicates": len(per_rep),
+    }
+
+
 def aggregate(
-    out: Path, cfg: E1E2Cfg, sets: list[EvalSet], ckpts: dict[str, Checkpoint]
+    out: Path, cfg: E1E2Cfg, sets: list[EvalSet], ckpts: dict[str, list[Checkpoint]]
 ) -> dict[str, Any]:
-    """The table of a finished run, from its result files (every figure with its CI)."""
+    """The table of a finished run, from its result files (every figure with its CI over
+    episodes; with several replicates of a model, each episode's figure is their mean)."""
     scale = get_scale(cfg.scale)
     col = tolerance_column(cfg.tolerance)
     table: dict[str, Any] = {}
@@ -524,13 +563,21 @@ def aggregate(
         pooled = np.concatenate([r.descriptors[r.valid[:, col]] for r in oracle.values()])
         std = Standardizer.fit(pooled)
         models: dict[str, Any] = {}
-        for name, ck in ckpts.items():
+        for name, cks in ckpts.items():
             per_ep = {}
             for e in s.episodes:
-                ev = EpisodeEval.load(result_path(out, s.name, name, e))
-                per_ep[e] = episode_metrics(
-                    ev, oracle[e], std, tolerance=cfg.tolerance, cut=cfg.coverage_cut, seed=cfg.seed
-                )
+                per_rep = [
+                    episode_metrics(
+                        EpisodeEval.load(result_path(out, s.name, name, e, r)),
+                        oracle[e],
+                        std,
+                        tolerance=cfg.tolerance,
+                        cut=cfg.coverage_cut,
+                        seed=cfg.seed,
+                    )
+                    for r in range(len(cks))
+                ]
+                per_ep[e] = _mean_over_replicates(per_rep)
 
             def ci(values: list[float | None]) -> dict[str, Any]:
                 x = [np.nan if v is None else v for v in values]
@@ -545,8 +592,9 @@ def aggregate(
             eps = list(per_ep.values())
             models[name] = {
                 "label": MODEL_LABELS.get(name, name),
-                "kind": ck.kind,
+                "kind": cks[0].kind,
                 "k": eps[0]["k"],
+                "replicates": len(cks),
                 "episodes": len(eps),
                 "precision": {t: ci([m["precision"][t] for m in eps]) for t in TOLERANCE_NAMES},
                 "p_at_least_one_valid": {
@@ -602,15 +650,15 @@ def table_markdown(result: dict[str, Any]) -> str:
             f"## {set_name} set ({len(s['episodes'])} episodes of `{s['data']}`)",
             "",
             f"| model | precision strict | precision mild | precision loose | "
-            f"P(>=1 valid of K) ({tol}) | coverage ({tol}) | MMD^2 | K | episodes |",
-            "|---|---|---|---|---|---|---|---|---|",
+            f"P(>=1 valid of K) ({tol}) | coverage ({tol}) | MMD^2 | K | seeds | episodes |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for m in s["models"].values():
             p = m["precision"]
             lines.append(
                 f"| {m['label']} | {_fmt(p['strict'])} | {_fmt(p['mild'])} | {_fmt(p['loose'])} "
                 f"| {_fmt(m['p_at_least_one_valid'][tol])} | {_fmt(m['coverage'])} "
-                f"| {_fmt(m['mmd2'])} | {m['k']} | {m['episodes']} |"
+                f"| {_fmt(m['mmd2'])} | {m['k']} | {m['replicates']} | {m['episodes']} |"
             )
         lines += ["", f"Episodes: {', '.join(str(e) for e in s['episodes'])}", ""]
     prov = result["provenance"]
@@ -624,6 +672,8 @@ def table_markdown(result: dict[str, Any]) -> str:
         "(scikit-learn, k = the episode's mode count) of the scaled oracle descriptor; a valid "
         "sample covers its nearest centroid's cluster when within the cluster radius + "
         f"{cfg['coverage_cut']} scale units; coverage = share of clusters covered.",
+        "- seeds: checkpoints of the model (training seeds); an episode's figure is their "
+        "mean, the CI is over episodes.",
         "- MMD^2: unbiased, RBF kernel, median-heuristic bandwidth over the pooled samples, on "
         "descriptors standardised by the pooled oracle valid sets of the set; all K samples "
         "against the oracle valid set; undefined (--) for one sample.",
@@ -636,8 +686,9 @@ def table_markdown(result: dict[str, Any]) -> str:
         f"- seed: {cfg['seed']}",
         "- checkpoints: "
         + ", ".join(
-            f"{n} `{c['path']}` (sha256 {c['sha256'][:12]})"
-            for n, c in result["checkpoints"].items()
+            f"{n} `{c['path']}` (sha256 {c['sha256'][:12]}, train seed {c['train_seed']})"
+            for n, cs in result["checkpoints"].items()
+            for c in cs
         ),
         "",
         "```json",
@@ -681,7 +732,10 @@ def run_e1e2(
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    ckpts = {name: load_checkpoint(path, robot=cfg.robot) for name, path in cfg.models}
+    ckpts = {
+        name: [load_checkpoint(p, robot=cfg.robot) for p in paths]
+        for name, paths in cfg.replicates().items()
+    }
     sets = eval_sets(cfg, ckpts)
     removed = _clean_partial(root)
     jobs = plan_jobs(root, cfg, sets, ckpts)
@@ -722,16 +776,20 @@ def run_e1e2(
         "k": cfg.k_samples,
         "sets": table,
         "checkpoints": {
-            name: {
-                "path": path,
-                "sha256": _sha256(path),
-                "kind": ckpts[name].kind,
-                "preview": ckpts[name].preview,
-                "data_id": ckpts[name].data.get("id"),
-                "test_split": list(ckpts[name].split.test),
-                "git_revision": ckpts[name].provenance.get("git_revision"),
-            }
-            for name, path in cfg.models
+            name: [
+                {
+                    "path": path,
+                    "sha256": _sha256(path),
+                    "kind": ck.kind,
+                    "preview": ck.preview,
+                    "data_id": ck.data.get("id"),
+                    "test_split": list(ck.split.test),
+                    "train_seed": ck.train.get("cfg", {}).get("seed"),
+                    "git_revision": ck.provenance.get("git_revision"),
+                }
+                for path, ck in zip(cfg.replicates()[name], ckpts[name], strict=True)
+            ]
+            for name in ckpts
         },
         "timing": {
             "rollouts_this_run": n_rollouts,

@@ -106,11 +106,11 @@ def test_tiny_run_is_resumable(tmp_path: Path) -> None:
 
 
 def test_config_is_checked() -> None:
-    """No model, duplicate names or an unknown scale are refused."""
+    """No model, a checkpoint given twice or an unknown scale are refused."""
     with pytest.raises(ExperimentInputError, match="no checkpoint"):
         _cfg(models=())
     with pytest.raises(ExperimentInputError, match="duplicate"):
-        _cfg(models=(("a", "x.pt"), ("a", "y.pt")))
+        _cfg(models=(("a", "x.pt"), ("a", "x.pt")))
     with pytest.raises(ExperimentInputError, match="unknown scale"):
         _cfg(scale="big")
 
@@ -148,7 +148,7 @@ def test_model_set_and_every_model_with_a_narrow_set(tmp_path: Path) -> None:
         assert models_out["cvae"]["mmd2"]["mean"] is not None
     assert result["sets"]["narrow"]["episodes"] == [0]
     # the checkpoints' common test split is the main set
-    assert result["sets"]["main"]["episodes"] == result["checkpoints"]["cvae"]["test_split"][:1]
+    assert result["sets"]["main"]["episodes"] == result["checkpoints"]["cvae"][0]["test_split"][:1]
     # the E1 figure: the oracle fan, the regressor's one output and the CVAE's samples
     fig = e1_fan_figure(tmp_path / "out", result)
     assert fig is not None
@@ -182,3 +182,19 @@ def test_cli_run_e1e2_skips_missing_checkpoints(tmp_path: Path) -> None:
     table = json.loads((out / TABLE_JSON).read_text())
     assert table["sets"]["main"]["episodes"] == [19]  # the demo CVAE's test split
     assert "exp run e1e2" in table["provenance"]["command"]
+
+
+def test_seeds_of_one_model_are_averaged_per_episode(tmp_path: Path) -> None:
+    """A model given with two checkpoints (two training seeds; here two copies of one) is
+    evaluated on each, written to its own files, and an episode's figure is their mean."""
+    copy = tmp_path / "cvae_seed1.pt"
+    shutil.copy(DEMO_CVAE, copy)
+    cfg = _cfg(models=(("cvae", str(DEMO_CVAE)), ("cvae", str(copy))), episodes=(19,))
+    result = run_e1e2(tmp_path / "out", cfg, progress=False)
+    cvae = result["sets"]["main"]["models"]["cvae"]
+    assert cvae["replicates"] == 2 and cvae["per_episode"]["19"]["replicates"] == 2
+    assert len(result["checkpoints"]["cvae"]) == 2
+    for r in (0, 1):
+        assert result_path(tmp_path / "out", "main", "cvae", 19, r).is_file()
+    a = EpisodeEval.load(result_path(tmp_path / "out", "main", "cvae", 19, 0))
+    assert cvae["precision"]["mild"]["mean"] == pytest.approx(a.valid[:, 1].mean())
