@@ -14,9 +14,14 @@ The B2 regressor is deterministic: its one output is executed *once* (K = 1) and
 so its precision is that output's validity and its P(>=1 valid) equals its precision; its
 MMD^2 is undefined (one point) and shown as ``--``, as in the paper's Table II.
 
-Each (set, model, episode) result goes to ``out/<set>/<model>/ep_NNNNNN.npz``, written
-atomically; a run skips the files that exist (resume) after checking that they were made with
-the same checkpoint, K, seed, t0 and stopping rule. The table (``table_e1e2.json``,
+A model may come with several checkpoints (training seeds, "replicates"): each is evaluated
+and an episode's figure is the mean over them; the CI stays over episodes.
+
+Each (set, model, replicate, episode) result goes to ``out/<set>/<model>/ep_NNNNNN.npz``
+(replicate r > 0: ``ep_NNNNNN_rR.npz``), written atomically; a run skips the files that exist
+(resume) after checking that they were made with the same checkpoint (sha256), K, seed, t0 and
+stopping rule. The rollouts use the default :class:`~ambit_lab.control.rollout.RolloutCfg`
+(the oracle's default too). The table (``table_e1e2.json``,
 ``table_e1e2.md``) and the E1 figure (``fig_e1.html``) are recomputed from those files at the
 end of every run. Metric definitions: :mod:`ambit_lab.experiments.metrics`.
 """
@@ -308,7 +313,7 @@ def _sampler(path: str) -> Sampler:
 
 def evaluate_episode(job: Job) -> EpisodeEval:
     """Draw the job's K samples, execute each in full dynamics (soft mode), label and
-    describe it."""
+    describe it. Sets torch to one CPU thread (sampling is tiny; the rollouts are the cost)."""
     import torch
 
     torch.set_num_threads(1)
