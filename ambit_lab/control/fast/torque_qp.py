@@ -11,7 +11,9 @@ from ambit_lab.model import Robot
 
 class FastTorqueQP(TorqueQP):
     """:class:`TorqueQP` with :meth:`reset` and :meth:`solve` in C++ (same solution to
-    round-off, same warm start from the previous active set, kept on the C++ side)."""
+    round-off, same warm start from the previous active set, kept on the C++ side). DAQP runs
+    with its equality reduction off (``daqp.solve``'s default is automatic): a quarter of the
+    solve time, the same solution to ~1e-11 (benchmarks/qp_solvers)."""
 
     def __init__(self, robot: Robot, cfg: TorqueQpCfg | None = None) -> None:
         super().__init__(robot, cfg)

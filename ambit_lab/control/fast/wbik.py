@@ -13,7 +13,8 @@ from ambit_lab.model import Robot
 class FastWholeBodyIK(WholeBodyIK):
     """:class:`WholeBodyIK` with :meth:`reset` and :meth:`step` in C++ (same solution to
     round-off). The constants come from the Python constructor, the anchors from the Python
-    :meth:`reset`; :meth:`build` and :meth:`solve` remain the Python ones, for inspection."""
+    :meth:`reset` (copied then: change ``home`` through :meth:`reset`); :meth:`build` and
+    :meth:`solve` remain the Python ones, for inspection."""
 
     def __init__(self, robot: Robot, cfg: WbikCfg | None = None) -> None:
         super().__init__(robot, cfg)
