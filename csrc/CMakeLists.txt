@@ -49,7 +49,8 @@ target_include_directories(daqp_static PUBLIC "${DAQP_SOURCE_DIR}/include")
 target_compile_options(daqp_static PRIVATE -O3 -fassociative-math -fno-signed-zeros
                                            -fno-trapping-math)
 
-nanobind_add_module(_fastqp NB_STATIC NOMINSIZE module.cpp wbik.cpp torque_qp.cpp daqp_dense.cpp)
+nanobind_add_module(_fastqp NB_STATIC NOMINSIZE module.cpp wbik.cpp torque_qp.cpp measure.cpp
+                    daqp_dense.cpp)
 target_link_libraries(_fastqp PRIVATE pinocchio_wheel daqp_static)
 set_target_properties(_fastqp PROPERTIES
   BUILD_RPATH "${CMEEL_PREFIX}/lib"

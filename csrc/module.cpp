@@ -15,6 +15,7 @@
 #include <pinocchio/serialization/model.hpp>
 
 #include "fast.hpp"
+#include "measure.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -33,6 +34,7 @@ namespace {
 using ambit_fast::Mat4;
 using ambit_fast::Vec;
 using Arr = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using OutArr = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 using StepTuple = std::tuple<Vec, Vec, Vec, int>;
 
 const double* checked(const Arr& a, size_t n, const char* what) {
@@ -178,4 +180,22 @@ NB_MODULE(_fastqp, m) {
       .def("frame_names", [](const ambit_fast::TorqueQp& t) { return frame_names(t.model()); })
       .def_prop_ro("nq", [](const ambit_fast::TorqueQp& t) { return t.model().nq; })
       .def_prop_ro("nv", [](const ambit_fast::TorqueQp& t) { return t.model().nv; });
+
+  nb::class_<ambit_fast::Measure>(m, "Measure")
+      .def(nb::init<const std::string&, ambit_fast::IntVec, ambit_fast::IntVec>(),
+           "model_text"_a, "hand_ids"_a, "foot_ids"_a)
+      .def(
+          "measure",
+          [](ambit_fast::Measure& me, const Vec& q, const Arr& T_hands, const Arr& quat_ref,
+             OutArr out) {
+            if (out.size() != ambit_fast::kMeasureSize) {
+              throw std::invalid_argument("Measure.measure: out must hold 14 values");
+            }
+            me.measure(q, checked(T_hands, 32, "T_world_hand"), checked(quat_ref, 4, "quat_ref"),
+                       out.data());
+          },
+          "q"_a, "T_hands"_a, "quat_ref"_a, "out"_a)
+      .def("frame_names", [](const ambit_fast::Measure& me) { return frame_names(me.model()); })
+      .def_prop_ro("nq", [](const ambit_fast::Measure& me) { return me.model().nq; })
+      .def_prop_ro("nv", [](const ambit_fast::Measure& me) { return me.model().nv; });
 }

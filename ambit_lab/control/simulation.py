@@ -195,6 +195,7 @@ class Simulation:
         self.ik: WholeBodyIK = ik_cls(robot, self.cfg.wbik)
         self.tq: TorqueQP | None = tq_cls(robot, self.cfg.torque) if executor == "torque" else None
         self.pin_data = robot.pin_model.createData()
+        self._fast_measure = fast.FastMeasure(robot) if self.backend == "fast" else None
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
         self.contacts: ContactScanner | None = None
@@ -379,37 +380,47 @@ class Simulation:
         else:
             q[:], v[:] = self.q_ref, self.v_ref
         rec["q_ref"][k], rec["v_ref"][k] = self.q_ref, self.v_ref
-        com = pin.centerOfMass(model, pdata, q, False)  # runs forward kinematics
-        pin.updateFramePlacements(model, pdata)
-        if self.data is not None:
-            # MuJoCo's free-joint linear velocity is in world axes, pinocchio's in the pelvis's
-            v[:3] = pdata.oMi[1].rotation.T @ self.data.qvel[:3]
         hands_T = self.hands.T_world_hand[k]
         ep, er = rec["err_pos_m"][k], rec["err_rot_rad"][k]
-        for h, fid in enumerate(self._hand_ids):
-            M = pdata.oMf[fid]
-            d = hands_T[h, :3, 3] - M.translation
-            ep[h] = math.sqrt(float(d @ d))
-            w = pin.log3(hands_T[h, :3, :3] @ M.rotation.T)
-            er[h] = math.sqrt(float(w @ w))
+        feet: np.ndarray | None = None
+        if self._fast_measure is not None:
+            m = self._fast_measure(q, hands_T, self.q_ref[3:7])
+            com, ep[:], er[:], cos_tilt = m[0:3].copy(), m[3:5], m[5:7], float(m[13])
+            feet = m[7:13].reshape(2, 3)
+            R_pelvis = pin.Quaternion(q[3:7]).toRotationMatrix()
+        else:
+            com = pin.centerOfMass(model, pdata, q, False)  # runs forward kinematics
+            pin.updateFramePlacements(model, pdata)
+            for h, fid in enumerate(self._hand_ids):
+                M = pdata.oMf[fid]
+                d = hands_T[h, :3, 3] - M.translation
+                ep[h] = math.sqrt(float(d @ d))
+                w = pin.log3(hands_T[h, :3, :3] @ M.rotation.T)
+                er[h] = math.sqrt(float(w @ w))
+            R_pelvis = pdata.oMi[1].rotation
+            if self.data is not None:
+                feet = np.array([pdata.oMf[f].translation for f in self._foot_ids])
+                R_err = R_pelvis.T @ pin.Quaternion(self.q_ref[3:7]).toRotationMatrix()
+                cos_tilt = 0.5 * (float(np.trace(R_err)) - 1.0)
+        if self.data is not None:
+            # MuJoCo's free-joint linear velocity is in world axes, pinocchio's in the pelvis's
+            v[:3] = R_pelvis.T @ self.data.qvel[:3]
         rec["p_world_com_m"][k] = com
         margin = float((self._b_hull - self._A_hull @ com[:2]).min())
         rec["com_support_margin_m"][k] = margin
         fallen = False
         if self.data is not None:
             assert self.contacts is not None
+            assert feet is not None
             disp = rec["foot_disp_m"][k]
-            for i, fid in enumerate(self._foot_ids):
-                d = pdata.oMf[fid].translation - self._feet0[i]
+            for i in range(2):
+                d = feet[i] - self._feet0[i]
                 disp[i] = math.sqrt(float(d @ d))
             scan = self.contacts.scan(self.data)
             rec["f_feet_n"][k], rec["self_collisions"][k] = scan.f_feet_n, len(scan.self_pairs)
             if scan.self_pairs:
                 t_now = float(self.t[k])
                 self._contact_log.extend((t_now, a, b, d) for a, b, d in scan.self_pairs)
-            # tilt: the angle between the measured and the reference pelvis orientation
-            R_err = pdata.oMi[1].rotation.T @ pin.Quaternion(self.q_ref[3:7]).toRotationMatrix()
-            cos_tilt = 0.5 * (float(np.trace(R_err)) - 1.0)
             fallen = (
                 scan.non_foot_floor
                 or q[2] < cfg.fall_height_frac * self._z0

@@ -176,8 +176,9 @@ def test_simulations_side_by_side_in_threads(
 def test_fast_and_python_backends_give_the_same_rollout(
     r1: Robot, plans: tuple[PlanReference, PlanReference]
 ) -> None:
-    """A soft-mode full-dynamics rollout with the compiled QPs follows the Python reference's
-    trajectory to round-off (no chaotic divergence over 3 s) with the same labels."""
+    """A soft-mode full-dynamics rollout with the compiled QPs and measurement follows the
+    Python reference's trajectory to round-off (no chaotic divergence over 3 s), measures the
+    same hand errors, CoM, foot displacement and velocities, and gives the same labels."""
     task = _task()
     recs = {
         b: _run(Simulation(r1, "soft", cfg=RolloutCfg(backend=b)), task, lambda t: plans[1])
@@ -186,5 +187,9 @@ def test_fast_and_python_backends_give_the_same_rollout(
     assert recs["fast"].meta["backend"] == "fast" and recs["python"].meta["backend"] == "python"
     np.testing.assert_allclose(recs["fast"].q, recs["python"].q, atol=1e-8)
     np.testing.assert_allclose(recs["fast"].tau_nm, recs["python"].tau_nm, atol=1e-6)
+    for name in ("v", "err_pos_m", "err_rot_rad", "p_world_com_m", "foot_disp_m"):
+        np.testing.assert_allclose(
+            getattr(recs["fast"], name), getattr(recs["python"], name), atol=1e-8, err_msg=name
+        )
     labels = [{k: v.valid for k, v in validity_all(recs[b], r1).items()} for b in recs]
     assert labels[0] == labels[1]

@@ -12,7 +12,8 @@ classes stay the reference.
 """
 
 from ambit_lab.control.fast.extension import available, build_hint
+from ambit_lab.control.fast.measure import FastMeasure
 from ambit_lab.control.fast.torque_qp import FastTorqueQP
 from ambit_lab.control.fast.wbik import FastWholeBodyIK
 
-__all__ = ["FastTorqueQP", "FastWholeBodyIK", "available", "build_hint"]
+__all__ = ["FastMeasure", "FastTorqueQP", "FastWholeBodyIK", "available", "build_hint"]

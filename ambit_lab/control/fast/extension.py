@@ -38,9 +38,16 @@ def extension() -> Any:
     return _EXT
 
 
+_TEXTS: dict[int, tuple[pin.Model, str]] = {}
+
+
 def model_text(model: pin.Model) -> str:
-    """The model as pinocchio's text archive (``saveToString``), which the C++ side loads."""
-    return str(model.saveToString())
+    """The model as pinocchio's text archive (``saveToString``), which the C++ side loads;
+    serialised once per model object (a few ms each; every simulation builds three parts)."""
+    hit = _TEXTS.get(id(model))
+    if hit is None or hit[0] is not model:
+        hit = _TEXTS[id(model)] = (model, str(model.saveToString()))
+    return hit[1]
 
 
 def check_same_model(fast: Any, model: pin.Model) -> None:
