@@ -6,8 +6,8 @@ state, torque QP on the measured state, 5 physics steps of 2 ms with the torques
 once with the Python classes and once with the fast ones. Per control step [ms]: each QP and
 both together (median, p99), the 5 physics steps, and the ratio (physics + both QPs) / physics,
 the loop's floor over bare physics (the rollout's own bookkeeping comes on top). Then the real
-:func:`~ambit_lab.control.rollout.rollout` with the fast classes swapped in for this benchmark
-only: its wall time over its bare physics (goal: at most 2.0x). Goals on the QPs: both together
+:func:`~ambit_lab.control.rollout.rollout` with each backend (``RolloutCfg.backend``): its wall
+time over its bare physics (goal: at most 2.0x). Goals on the QPs: both together
 < 0.25 ms at p99 and well under 0.1 ms at the median. Also a profile of one Python
 diff-IK step (where its time goes) beside the C++ split. Run with ``OPENBLAS_NUM_THREADS=1``
 on a shared machine (numpy's BLAS threads otherwise stall the Python path by milliseconds).
@@ -26,9 +26,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-import ambit_lab.control.rollout as rollout_module
 from ambit_lab.control import WholeBodyIK, hand_references
 from ambit_lab.control.fast import FastTorqueQP, FastWholeBodyIK
+from ambit_lab.control.rollout import RolloutCfg, rollout
 from ambit_lab.control.torque_qp import TorqueQP
 from ambit_lab.model import Robot, load_robot
 from ambit_lab.model.indexing import v_pin_from_qvel
@@ -142,15 +142,10 @@ def profile_python_step(robot: Robot, task: Task, repeats: int = 2) -> dict[str,
 
 
 def rollout_ratio(robot: Robot, tasks: list[Task], fast: bool) -> dict[str, float]:
-    """The real rollout (B1, torque executor) with the Python or the fast classes: median wall
+    """The real rollout (B1, torque executor) with the Python or the fast backend: median wall
     time, bare physics and their ratio over the episodes."""
-    saved = rollout_module.WholeBodyIK, rollout_module.TorqueQP
-    if fast:  # swapped in here only: rollout.py itself is not changed
-        rollout_module.WholeBodyIK, rollout_module.TorqueQP = FastWholeBodyIK, FastTorqueQP  # type: ignore[misc]
-    try:
-        recs = [rollout_module.rollout(robot, task, "b1") for task in tasks]
-    finally:
-        rollout_module.WholeBodyIK, rollout_module.TorqueQP = saved  # type: ignore[misc]
+    cfg = RolloutCfg(backend="fast" if fast else "python")
+    recs = [rollout(robot, task, "b1", cfg=cfg) for task in tasks]
     wall = np.array([r.meta["wall_time_s"] for r in recs])
     bare = np.array([r.meta["bare_physics_s"] for r in recs])
     return {

@@ -2,9 +2,10 @@
 
 For the R1 and the G1: rollout wall time per episode, bare-physics time for the same steps
 (replayed torques, measured in the same run), their ratio, and the per-control-step time of
-each QP (median, p99). Goals (issue 4): ratio <= 2.0; both QPs together < 0.5 ms per step at
-p99; a 4.5 s rollout < 0.2 s on one core. Usage: ``python benchmarks/bench_rollout.py
-[--episodes N] [--json]``.
+each QP (median, p99), with the default backend (the compiled QPs when built); with
+``--compare``, the Python reference backend on the same episodes in the same run
+(``per_backend``). Goals (issue 10): ratio <= 2.0; both QPs together < 0.25 ms per step at p99.
+Usage: ``python benchmarks/bench_rollout.py [--episodes N] [--json] [--compare]``.
 """
 
 from __future__ import annotations
@@ -14,18 +15,22 @@ import json
 
 import numpy as np
 
-from ambit_lab.control.rollout import rollout
+from ambit_lab.control.rollout import RolloutCfg, rollout
+from ambit_lab.control.simulation import Backend
 from ambit_lab.model import load_robot
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, make_shard
 
 
-def bench(name: str, episodes: int) -> dict[str, float]:
+def bench(name: str, episodes: int, backend: Backend = "auto") -> dict[str, float | str]:
     robot = load_robot(name)
     shard = make_shard(name, TaskSuiteCfg(), seed=0, count=episodes)
     walls, bares, per_45, wbik, torque, both = [], [], [], [], [], []
+    cfg = RolloutCfg(backend=backend)
+    ran = ""
     for task in shard.tasks():
-        rec = rollout(robot, task, "b1")
+        rec = rollout(robot, task, "b1", cfg=cfg)
+        ran = rec.meta["backend"]
         walls.append(rec.meta["wall_time_s"])
         bares.append(rec.meta["bare_physics_s"])
         per_45.append(rec.meta["wall_time_s"] * 4.5 / rec.t_s[-1])
@@ -35,6 +40,7 @@ def bench(name: str, episodes: int) -> dict[str, float]:
     ms = 1e3
     return {
         "episodes": episodes,
+        "backend": ran,
         "rollout_s_median": float(np.median(walls)),
         "bare_physics_s_median": float(np.median(bares)),
         "ratio_to_bare_physics": float(np.median(np.array(walls) / np.array(bares))),
@@ -51,9 +57,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--compare", action="store_true", help="also the Python backend")
     args = parser.parse_args()
     per_robot = {name: bench(name, args.episodes) for name in ("r1", "g1")}
-    out = {**per_robot["r1"], "per_robot": per_robot}
+    out: dict = {**per_robot["r1"], "per_robot": per_robot}
+    if args.compare:
+        out["per_backend_python"] = {
+            name: bench(name, args.episodes, "python") for name in ("r1", "g1")
+        }
     if args.json:
         print(json.dumps({**out, "provenance": provenance()}, indent=2))
         return
@@ -64,8 +75,10 @@ def main() -> None:
             f"per 4.5 s {r['rollout_s_per_4p5s_median']:.3f} s; wbik {r['wbik_step_ms_p50']:.3f}"
             f"/{r['wbik_step_ms_p99']:.3f} ms, torque QP {r['torque_step_ms_p50']:.3f}/"
             f"{r['torque_step_ms_p99']:.3f} ms (p50/p99); "
-            f"both p99 {r['both_qps_step_ms_p99']:.3f} ms"
+            f"both p99 {r['both_qps_step_ms_p99']:.3f} ms ({r['backend']})"
         )
+    for name, r in out.get("per_backend_python", {}).items():
+        print(f"{name} python backend: ratio {r['ratio_to_bare_physics']:.1f}x")
 
 
 if __name__ == "__main__":

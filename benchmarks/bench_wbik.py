@@ -2,10 +2,11 @@
 integrate), B1 mode, over a forward-reach task, for the R1 and the G1.
 
 Prints median and p99 per step [ms] and the split build / solve. Goal (issue 3): median below
-0.1 ms and p99 below 0.3 ms on one core. With ``--fast``, the compiled fast path
-(:class:`~ambit_lab.control.fast.FastWholeBodyIK`; its build / solve split timed inside C++)
-is measured in the same run, steps interleaved with the Python ones (goal: median at most
-0.05 ms). Usage: ``python benchmarks/bench_wbik.py [--json] [--fast]``.
+0.1 ms and p99 below 0.3 ms on one core. When the compiled fast path is built
+(:class:`~ambit_lab.control.fast.FastWholeBodyIK`; its build / solve split timed inside C++),
+it is measured in the same run, steps interleaved with the Python ones, and
+``kinematic_step_ms_p50`` is its median (goal, issue 10: at most 0.05 ms). Usage:
+``python benchmarks/bench_wbik.py [--json] [--python-only]``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import time
 import numpy as np
 
 from ambit_lab.control import WholeBodyIK, hand_references
+from ambit_lab.control import fast as fast_path
 from ambit_lab.model import load_robot
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import TaskSuiteCfg, sample_task
@@ -101,9 +103,14 @@ def bench_fast(name: str, repeats: int = 3) -> dict[str, float]:
 
 def main() -> None:
     results: dict[str, dict] = {name: bench(name) for name in ("r1", "g1")}
-    if "--fast" in sys.argv:
-        for name in results:
+    for name in results:
+        # the step the simulation runs: the compiled one when it is built
+        results[name]["backend"] = "python"
+        results[name]["kinematic_step_ms_p50"] = results[name]["step_ms_p50"]
+        if fast_path.available() and "--python-only" not in sys.argv:
             results[name]["fast"] = bench_fast(name)
+            results[name]["backend"] = "fast"
+            results[name]["kinematic_step_ms_p50"] = results[name]["fast"]["step_ms_p50"]
     if "--json" in sys.argv:
         print(json.dumps({**results, "provenance": provenance()}, indent=2))
         return
