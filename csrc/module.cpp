@@ -181,20 +181,48 @@ NB_MODULE(_fastqp, m) {
       .def_prop_ro("nq", [](const ambit_fast::TorqueQp& t) { return t.model().nq; })
       .def_prop_ro("nv", [](const ambit_fast::TorqueQp& t) { return t.model().nv; });
 
+  nb::class_<ambit_fast::MeasureParams>(m, "MeasureParams")
+      .def(nb::init<>())
+      .def_rw("hand_ids", &ambit_fast::MeasureParams::hand_ids)
+      .def_rw("foot_ids", &ambit_fast::MeasureParams::foot_ids)
+      .def_rw("mj_qpos", &ambit_fast::MeasureParams::mj_qpos)
+      .def_rw("mj_dof", &ambit_fast::MeasureParams::mj_dof)
+      .def_rw("pin_q", &ambit_fast::MeasureParams::pin_q)
+      .def_rw("pin_v", &ambit_fast::MeasureParams::pin_v);
+
   nb::class_<ambit_fast::Measure>(m, "Measure")
-      .def(nb::init<const std::string&, ambit_fast::IntVec, ambit_fast::IntVec>(),
-           "model_text"_a, "hand_ids"_a, "foot_ids"_a)
+      .def(nb::init<const std::string&, ambit_fast::MeasureParams>(), "model_text"_a, "params"_a)
+      .def(
+          "reset",
+          [](ambit_fast::Measure& me, const Arr& feet0, const ambit_fast::RowMat& A_hull,
+             const Vec& b_hull) { me.reset(checked(feet0, 6, "feet0"), A_hull, b_hull); },
+          "feet0"_a, "A_hull"_a, "b_hull"_a)
       .def(
           "measure",
           [](ambit_fast::Measure& me, const Vec& q, const Arr& T_hands, const Arr& quat_ref,
              OutArr out) {
             if (out.size() != ambit_fast::kMeasureSize) {
-              throw std::invalid_argument("Measure.measure: out must hold 14 values");
+              throw std::invalid_argument("Measure.measure: out must hold 11 values");
             }
             me.measure(q, checked(T_hands, 32, "T_world_hand"), checked(quat_ref, 4, "quat_ref"),
                        out.data());
           },
           "q"_a, "T_hands"_a, "quat_ref"_a, "out"_a)
+      .def(
+          "measure_mj",
+          [](ambit_fast::Measure& me, const Arr& qpos, const Arr& qvel, const Arr& T_hands,
+             const Arr& quat_ref, OutArr q_out, OutArr v_out, OutArr out) {
+            const auto nq = static_cast<size_t>(me.model().nq);
+            const auto nv = static_cast<size_t>(me.model().nv);
+            if (out.size() != ambit_fast::kMeasureSize || q_out.size() != nq ||
+                v_out.size() != nv) {
+              throw std::invalid_argument("Measure.measure_mj: out (11,), q_out (nq,), v_out (nv,)");
+            }
+            me.measure_mj(checked(qpos, nq, "qpos"), checked(qvel, nv, "qvel"),
+                          checked(T_hands, 32, "T_world_hand"), checked(quat_ref, 4, "quat_ref"),
+                          q_out.data(), v_out.data(), out.data());
+          },
+          "qpos"_a, "qvel"_a, "T_hands"_a, "quat_ref"_a, "q_out"_a, "v_out"_a, "out"_a)
       .def("frame_names", [](const ambit_fast::Measure& me) { return frame_names(me.model()); })
       .def_prop_ro("nq", [](const ambit_fast::Measure& me) { return me.model().nq; })
       .def_prop_ro("nv", [](const ambit_fast::Measure& me) { return me.model().nv; });

@@ -33,46 +33,49 @@ class ContactScanner:
         self.model = model
         self.floor = model.geom("floor").id
         foot_of_body = {model.body(f.body).id: i for i, f in enumerate(robot.cfg.feet)}
-        # per geom: the foot it belongs to (0 left, 1 right) or -1
-        self._foot_of_geom = np.array(
-            [foot_of_body.get(int(b), -1) for b in model.geom_bodyid], dtype=int
-        )
-        self._body_of_geom = model.geom_bodyid.astype(int)
-        self._f6 = np.zeros(6)
+        # per geom: the foot it belongs to (0 left, 1 right) or -1; plain lists, because a scan
+        # visits a handful of contacts and numpy's per-call cost dominates at that size
+        self._foot_of_geom = [foot_of_body.get(int(b), -1) for b in model.geom_bodyid]
+        self._body_of_geom = [int(b) for b in model.geom_bodyid]
+        self._f6 = np.zeros((16, 6))  # contact wrenches, one row per foot contact
 
     def body_name(self, body: int) -> str:
         return str(self.model.body(body).name)
 
     def scan(self, data: mujoco.MjData) -> ContactScan:
         """Per-foot forces, robot-robot pairs and floor touches of the current contacts
-        (array operations over MuJoCo's contact list; forces only for the foot contacts)."""
-        f_feet = np.zeros((2, 3))
+        (forces only for the foot contacts, rotated to world axes in one product)."""
         n = data.ncon
         if n == 0:
-            return ContactScan(f_feet, [], False)
-        con = data.contact
-        geom = con.geom[:n]  # (n, 2)
-        g1_floor = geom[:, 0] == self.floor
-        on_floor = g1_floor | (geom[:, 1] == self.floor)
-        other = np.where(g1_floor, geom[:, 1], geom[:, 0])
-        foot = self._foot_of_geom[other]
-        non_foot_floor = bool(np.any(on_floor & (foot < 0)))
-        idx = np.flatnonzero(on_floor & (foot >= 0))
-        if len(idx):
-            f_local = np.empty((len(idx), 3))
-            for j, i in enumerate(idx):
-                mujoco.mj_contactForce(self.model, data, int(i), self._f6)
-                f_local[j] = self._f6[:3]
-            frames = con.frame[idx].reshape(-1, 3, 3)
-            f_world = np.einsum("kji,kj->ki", frames, f_local)  # geom1 on geom2, world axes
-            sign = np.where(g1_floor[idx], 1.0, -1.0)  # the force on the foot
-            np.add.at(f_feet, foot[idx], sign[:, None] * f_world)
-        pairs: list[tuple[int, int, float]] = []
-        robot = np.flatnonzero(~on_floor)
-        if len(robot):
-            deepest: dict[tuple[int, int], float] = {}
-            bodies = np.sort(self._body_of_geom[geom[robot]], axis=1)
-            for (a, b), dist in zip(bodies.tolist(), con.dist[robot].tolist(), strict=True):
-                deepest[a, b] = max(deepest.get((a, b), -np.inf), -dist)
-            pairs = [(a, b, d) for (a, b), d in deepest.items()]
-        return ContactScan(f_feet, pairs, non_foot_floor)
+            return ContactScan(np.zeros((2, 3)), [], False)
+        con, floor, foot_of = data.contact, self.floor, self._foot_of_geom
+        rows: list[int] = []
+        signed_onehot: list[tuple[float, float]] = []  # (left, right) weight of each row
+        pairs: dict[tuple[int, int], float] = {}
+        non_foot_floor = False
+        for i, (g1, g2) in enumerate(con.geom[:n].tolist()):
+            if g1 == floor or g2 == floor:
+                foot = foot_of[g2 if g1 == floor else g1]
+                if foot < 0:
+                    non_foot_floor = True
+                    continue
+                sign = 1.0 if g1 == floor else -1.0  # the force of geom1 on geom2, on the foot
+                rows.append(i)
+                signed_onehot.append((sign, 0.0) if foot == 0 else (0.0, sign))
+            else:
+                a, b = sorted((self._body_of_geom[g1], self._body_of_geom[g2]))
+                depth = -float(con.dist[i])
+                if depth > pairs.get((a, b), -np.inf):
+                    pairs[a, b] = depth
+        if rows:
+            if len(rows) > len(self._f6):
+                self._f6 = np.zeros((len(rows), 6))
+            for j, i in enumerate(rows):  # written into contiguous rows of the buffer
+                mujoco.mj_contactForce(self.model, data, i, self._f6[j])
+            f_local = self._f6[: len(rows), :3]
+            frames = con.frame[rows].reshape(-1, 3, 3)  # rows: the contact frame's axes
+            f_world = np.einsum("kji,kj->ki", frames, f_local)
+            f_feet = np.array(signed_onehot).T @ f_world  # (2, 3)
+        else:
+            f_feet = np.zeros((2, 3))
+        return ContactScan(f_feet, [(a, b, d) for (a, b), d in pairs.items()], non_foot_floor)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
+from scipy.spatial.transform import Rotation
 
 from ambit_lab.control.wbik import HandsRef
 from ambit_lab.model import Robot
@@ -30,12 +30,14 @@ def hand_references(robot: Robot, task: Task, t_s: np.ndarray, q0: np.ndarray) -
     """The task's world targets for the hands of ``q0``, with twists by central differences of
     the (smooth, minimum-jerk) target poses."""
     T0 = [robot.T_world_frame(q0, f) for f in robot.cfg.hand_frames]
-    T = np.stack(task.targets_world(T0[0], T0[1], t_s), axis=1)  # (N, 2, 4, 4)
-    Tp = np.stack(task.targets_world(T0[0], T0[1], t_s + FD_DT_S), axis=1)
-    Tm = np.stack(task.targets_world(T0[0], T0[1], t_s - FD_DT_S), axis=1)
+    n = len(t_s)
+    times = np.concatenate([t_s, t_s + FD_DT_S, t_s - FD_DT_S])  # one evaluation of the task
+    both = np.stack(task.targets_world(T0[0], T0[1], times), axis=1)  # (3 N, 2, 4, 4)
+    T, Tp, Tm = both[:n], both[n : 2 * n], both[2 * n :]
     tw = np.zeros((*T.shape[:2], 6))
     tw[..., :3] = (Tp[..., :3, 3] - Tm[..., :3, 3]) / (2 * FD_DT_S)
-    for k in range(T.shape[0]):
-        for h in range(2):
-            tw[k, h, 3:] = pin.log3(Tp[k, h, :3, :3] @ Tm[k, h, :3, :3].T) / (2 * FD_DT_S)
+    dR = Tp[..., :3, :3] @ np.swapaxes(Tm[..., :3, :3], -1, -2)  # (N, 2, 3, 3), tiny rotations
+    tw[..., 3:] = Rotation.from_matrix(dR.reshape(-1, 3, 3)).as_rotvec().reshape(
+        *T.shape[:2], 3
+    ) / (2 * FD_DT_S)
     return HandReferences(t_s=t_s, T_world_hand=T, twist_world=tw)

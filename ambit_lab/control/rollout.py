@@ -79,15 +79,15 @@ def rollout(
     sim.reset(task, hands=hands, stop_on_failure=stop_on_failure)
     while not sim.done:
         sim.step(ref)
+    rec = sim.record(strategy=strategy.to_dict() if strategy is not None else None)
     assert sim.model is not None
-    bare = (
+    # after the record: its wall time must not include this replay
+    rec.meta["bare_physics_s"] = (
         bare_physics_s(sim.model, sim.ctrl_log, sim.cfg.substeps)
         if measure_bare_physics
         else math.nan
     )
-    return sim.record(
-        strategy=strategy.to_dict() if strategy is not None else None, bare_physics_s=bare
-    )
+    return rec
 
 
 __all__ = ["EXECUTORS", "Executor", "PdGains", "Push", "RolloutCfg", "plan_reference", "rollout"]

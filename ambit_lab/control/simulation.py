@@ -271,6 +271,8 @@ class Simulation:
         pin.framesForwardKinematics(robot.pin_model, self.pin_data, q)
         self._feet0 = np.array([self.pin_data.oMf[f].translation for f in self._foot_ids])
         self._A_hull, self._b_hull = halfplanes(robot.support_polygon(q))
+        if self._fast_measure is not None:
+            self._fast_measure.reset(self._feet0, self._A_hull, self._b_hull)
         self._z0 = q[2]
         n = len(self.t)
         self.rec = _record_arrays(n, robot.nq, robot.nv, len(robot.cfg.joints))
@@ -367,55 +369,27 @@ class Simulation:
     # --- measurement -------------------------------------------------------------------------
     def _measure(self) -> Measurement:
         """Measure step ``self.k`` into the record and decide whether the run is over."""
-        robot, k, rec, cfg = self.robot, self.k, self.rec, self.cfg
-        model, pdata = robot.pin_model, self.pin_data
+        k, rec, cfg = self.k, self.rec, self.cfg
         q, v = rec["q"][k], rec["v"][k]  # written in place (views of the record)
-        if self.data is not None:
-            qpos, qvel, idx = self.data.qpos, self.data.qvel, robot.index
-            q[:3] = qpos[:3]
-            q[3:7] = qpos[[4, 5, 6, 3]]  # (w, x, y, z) -> (x, y, z, w)
-            q[idx.pin_q] = qpos[idx.mj_qpos]
-            v[3:6] = qvel[3:6]
-            v[idx.pin_v] = qvel[idx.mj_dof]
-        else:
-            q[:], v[:] = self.q_ref, self.v_ref
         rec["q_ref"][k], rec["v_ref"][k] = self.q_ref, self.v_ref
         hands_T = self.hands.T_world_hand[k]
-        ep, er = rec["err_pos_m"][k], rec["err_rot_rad"][k]
-        feet: np.ndarray | None = None
-        if self._fast_measure is not None:
-            m = self._fast_measure(q, hands_T, self.q_ref[3:7])
-            com, ep[:], er[:], cos_tilt = m[0:3].copy(), m[3:5], m[5:7], float(m[13])
-            feet = m[7:13].reshape(2, 3)
-            R_pelvis = pin.Quaternion(q[3:7]).toRotationMatrix()
+        ep, er, disp = rec["err_pos_m"][k], rec["err_rot_rad"][k], rec["foot_disp_m"][k]
+        fm, data = self._fast_measure, self.data
+        if fm is not None:
+            if data is not None:
+                m = fm.from_mujoco(data.qpos, data.qvel, hands_T, self.q_ref[3:7], q, v)
+            else:
+                q[:], v[:] = self.q_ref, self.v_ref
+                m = fm.from_q(q, hands_T, self.q_ref[3:7])
+            rec["p_world_com_m"][k] = m[0:3]
+            ep[:], er[:], disp[:] = m[3:5], m[5:7], m[7:9]
+            cos_tilt, margin = float(m[9]), float(m[10])
         else:
-            com = pin.centerOfMass(model, pdata, q, False)  # runs forward kinematics
-            pin.updateFramePlacements(model, pdata)
-            for h, fid in enumerate(self._hand_ids):
-                M = pdata.oMf[fid]
-                d = hands_T[h, :3, 3] - M.translation
-                ep[h] = math.sqrt(float(d @ d))
-                w = pin.log3(hands_T[h, :3, :3] @ M.rotation.T)
-                er[h] = math.sqrt(float(w @ w))
-            R_pelvis = pdata.oMi[1].rotation
-            if self.data is not None:
-                feet = np.array([pdata.oMf[f].translation for f in self._foot_ids])
-                R_err = R_pelvis.T @ pin.Quaternion(self.q_ref[3:7]).toRotationMatrix()
-                cos_tilt = 0.5 * (float(np.trace(R_err)) - 1.0)
-        if self.data is not None:
-            # MuJoCo's free-joint linear velocity is in world axes, pinocchio's in the pelvis's
-            v[:3] = R_pelvis.T @ self.data.qvel[:3]
-        rec["p_world_com_m"][k] = com
-        margin = float((self._b_hull - self._A_hull @ com[:2]).min())
+            cos_tilt, margin = self._measure_python(q, v, hands_T)
         rec["com_support_margin_m"][k] = margin
         fallen = False
         if self.data is not None:
             assert self.contacts is not None
-            assert feet is not None
-            disp = rec["foot_disp_m"][k]
-            for i in range(2):
-                d = feet[i] - self._feet0[i]
-                disp[i] = math.sqrt(float(d @ d))
             scan = self.contacts.scan(self.data)
             rec["f_feet_n"][k], rec["self_collisions"][k] = scan.f_feet_n, len(scan.self_pairs)
             if scan.self_pairs:
@@ -442,7 +416,46 @@ class Simulation:
         ):
             self.done, self.stopped_early = True, True
         fell = self.fall_step is not None
+        com = rec["p_world_com_m"][k]
         return Measurement(k, float(self.t[k]), q, v, rec["q_ref"][k], ep, er, com, margin, fell)
+
+    def _measure_python(
+        self, q: np.ndarray, v: np.ndarray, hands_T: np.ndarray
+    ) -> tuple[float, float]:
+        """The reference of the compiled measurement: state conversion, CoM, hand errors,
+        foot displacements into the record at step k; returns (cos of the pelvis tilt, CoM
+        support margin [m])."""
+        robot, k, rec = self.robot, self.k, self.rec
+        model, pdata = robot.pin_model, self.pin_data
+        if self.data is not None:
+            qpos, qvel, idx = self.data.qpos, self.data.qvel, robot.index
+            q[:3] = qpos[:3]
+            q[3:7] = qpos[[4, 5, 6, 3]]  # (w, x, y, z) -> (x, y, z, w)
+            q[idx.pin_q] = qpos[idx.mj_qpos]
+            v[3:6] = qvel[3:6]
+            v[idx.pin_v] = qvel[idx.mj_dof]
+        else:
+            q[:], v[:] = self.q_ref, self.v_ref
+        com = pin.centerOfMass(model, pdata, q, False)  # runs forward kinematics
+        pin.updateFramePlacements(model, pdata)
+        ep, er = rec["err_pos_m"][k], rec["err_rot_rad"][k]
+        for h, fid in enumerate(self._hand_ids):
+            M = pdata.oMf[fid]
+            d = hands_T[h, :3, 3] - M.translation
+            ep[h] = math.sqrt(float(d @ d))
+            w = pin.log3(hands_T[h, :3, :3] @ M.rotation.T)
+            er[h] = math.sqrt(float(w @ w))
+        for i, fid in enumerate(self._foot_ids):
+            d = pdata.oMf[fid].translation - self._feet0[i]
+            rec["foot_disp_m"][k, i] = math.sqrt(float(d @ d))
+        R_pelvis = pdata.oMi[1].rotation
+        if self.data is not None:
+            # MuJoCo's free-joint linear velocity is in world axes, pinocchio's in the pelvis's
+            v[:3] = R_pelvis.T @ self.data.qvel[:3]
+        R_err = R_pelvis.T @ pin.Quaternion(self.q_ref[3:7]).toRotationMatrix()
+        rec["p_world_com_m"][k] = com
+        margin = float((self._b_hull - self._A_hull @ com[:2]).min())
+        return 0.5 * (float(np.trace(R_err)) - 1.0), margin
 
     # --- the record --------------------------------------------------------------------------
     @property
