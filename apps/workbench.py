@@ -4,8 +4,9 @@ Pick a task, browse the fan of valid strategies, draw test-time constraints live
 selected strategy execute in full MuJoCo dynamics, in a browser tab and without writing code.
 Every tab has its own state and scene (``server.on_client_connect``): tabs on one server do not
 see each other's selection, constraints or playback. The app only wires the GUI; every
-computation is a library call (``ambit_lab.viz.fan``, ``playback``, ``workbench_data``,
-``ambit_lab.planner`` constraints).
+computation is a library call (``ambit_lab.planner.fan`` for the fan's data,
+``ambit_lab.viz.fan`` for its drawing, ``playback``, ``workbench_data``, ``ambit_lab.planner``
+constraints).
 
 Features:
 - the robot drawn from the MuJoCo model (``ViserRobot``: meshes merged per body, pose-only
@@ -48,17 +49,16 @@ from ambit_lab.planner import (
     TorsoObstacle,
     WaistRange,
 )
-from ambit_lab.tasks import FAMILY_NAMES, Task, load_task_file, read_shard, task_to_dict
-from ambit_lab.viz import ViserRobot
-from ambit_lab.viz.fan import (
+from ambit_lab.planner.fan import (
     TOLERANCE_NAMES,
     Fan,
-    FanView,
     default_keep_out_box,
-    fan_styles,
     tolerance_index,
     violation_segments,
 )
+from ambit_lab.tasks import FAMILY_NAMES, Task, load_task_file, read_shard, task_to_dict
+from ambit_lab.viz import ViserRobot
+from ambit_lab.viz.fan import FanView, fan_styles
 from ambit_lab.viz.playback import Execution, execution_figure
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments

@@ -15,7 +15,7 @@ import viser
 
 from ambit_lab.cli.app import DEFAULT_DATA, load_workbench_module
 from ambit_lab.model import load_robot
-from ambit_lab.viz.fan import default_keep_out_box
+from ambit_lab.planner.fan import default_keep_out_box
 from ambit_lab.viz.headless_client import HeadlessClient
 
 

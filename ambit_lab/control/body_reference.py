@@ -50,20 +50,29 @@ class PlanReference:
 
     Times on the grid read the cached samples (exactly the values of ``strategy.sample`` at those
     times); other times sample the strategy directly. Past the plan's end it holds its last state.
+    ``t_start_s`` (default 0) is where the cached grid begins: a plan that starts at a replan
+    time, or a pass over its next second, caches only the steps it will be asked for.
     """
 
-    def __init__(self, strategy: Strategy, dt_s: float, t_end_s: float | None = None) -> None:
+    def __init__(
+        self,
+        strategy: Strategy,
+        dt_s: float,
+        t_end_s: float | None = None,
+        t_start_s: float = 0.0,
+    ) -> None:
         self.strategy = strategy
         self.dt_s = dt_s
         t_end = strategy.t_s[-1] if t_end_s is None else t_end_s
         n = math.floor(t_end / dt_s + 1e-9) + 2
-        self._grid: BodyRef = strategy.sample(dt_s * np.arange(n))
+        self._i0 = max(0, min(math.floor(t_start_s / dt_s + 1e-9), n - 1))
+        self._grid: BodyRef = strategy.sample(dt_s * np.arange(self._i0, n))
 
     def at(self, t_s: float) -> BodyState:
         k = t_s / self.dt_s
         i = round(k)
-        if abs(k - i) < _ON_GRID_TOL and 0 <= i < len(self._grid.waist_rad):
-            g = self._grid
+        if abs(k - i) < _ON_GRID_TOL and 0 <= i - self._i0 < len(self._grid.waist_rad):
+            g, i = self._grid, i - self._i0
         else:
             g, i = self.strategy.sample(np.array([t_s])), 0
         return BodyState(g.T_world_pelvis[i], g.waist_rad[i], g.twist_world[i], g.waist_radps[i])

@@ -45,7 +45,7 @@ from ambit_lab.control.model_changes import ModelChange, executed_model
 from ambit_lab.control.record import SLIP_M, RolloutRecord
 from ambit_lab.control.tolerance import Tolerance
 from ambit_lab.control.torque_qp import TorqueQP, TorqueQpCfg
-from ambit_lab.control.wbik import BodyState, WholeBodyIK
+from ambit_lab.control.wbik import BodyState, ExtraRows, WholeBodyIK
 from ambit_lab.model import Robot
 from ambit_lab.model.support import halfplanes
 from ambit_lab.tasks import Task
@@ -144,6 +144,10 @@ class Simulation:
         while not sim.done:
             sim.step(reference)  # a BodyReference; may change between steps
         record = sim.record()
+
+    ``extra_rows`` adds linear rows to the diff-IK QP in b1 and soft modes (see
+    :class:`~ambit_lab.control.wbik.ExtraRows`; the reactive baseline with a test-time shift
+    as bounds).
     """
 
     def __init__(
@@ -155,6 +159,7 @@ class Simulation:
         cfg: RolloutCfg | None = None,
         changes: tuple[ModelChange, ...] = (),
         push: Push | None = None,
+        extra_rows: ExtraRows | None = None,
     ) -> None:
         if executor not in EXECUTORS:
             raise ValueError(f"unknown executor {executor!r}; executors: {', '.join(EXECUTORS)}")
@@ -166,7 +171,7 @@ class Simulation:
         self.cfg = cfg or RolloutCfg()
         self.changes, self.push = changes, push
         self.dt_s = self.cfg.wbik.dt_s
-        self.ik = WholeBodyIK(robot, self.cfg.wbik)
+        self.ik = WholeBodyIK(robot, self.cfg.wbik, extra_rows)
         self.tq = TorqueQP(robot, self.cfg.torque) if executor == "torque" else None
         self.pin_data = robot.pin_model.createData()
         self.model: mujoco.MjModel | None = None
@@ -206,6 +211,8 @@ class Simulation:
         q0: np.ndarray | None = None,
         home: BodyState | None = None,
         stop_on_failure: Tolerance | None = None,
+        t_start_s: float = 0.0,
+        t_stop_s: float | None = None,
     ) -> Measurement:
         """Start ``task`` from the home keyframe (physics) or ``q0`` (kinematic) and measure.
 
@@ -219,6 +226,11 @@ class Simulation:
                 this tolerance (hands outside it, a fall, slip, the CoM outside the support
                 polygon); ``meta["stopped_early"]`` then says so. Labels at this and every
                 tighter tolerance are unchanged by stopping.
+            t_start_s, t_stop_s: run only the steps of the task's control grid in
+                [t_start_s, t_stop_s] [s] (default: the whole task), e.g. a kinematic pass over
+                the next second of a plan from a measured ``q0`` (the planner's verification).
+                ``hands``, when given, lie on the whole task's grid; steps keep the task's
+                times, so body references are queried at absolute task times.
         """
         robot = self.robot
         self._wall0 = time.perf_counter()
@@ -236,6 +248,8 @@ class Simulation:
             raise ValueError(
                 f"hand references have {len(self.hands.t_s)} steps, the task {len(self.t)}"
             )
+        if t_start_s != 0.0 or t_stop_s is not None:
+            self.t, self.hands = _window(self.t, self.hands, t_start_s, t_stop_s)
         self.ik.reset(q.copy(), home=home or self.ik.body_state(robot.q_home))
         if self.tq is not None:
             self.tq.reset(q)
@@ -464,6 +478,22 @@ class Simulation:
         }
         arrays = {name: a[:m] for name, a in self.rec.items()}
         return RolloutRecord(t_s=self.t[:m].copy(), **arrays, meta=info)
+
+
+def _window(
+    t: np.ndarray, hands: HandReferences, t_start_s: float, t_stop_s: float | None
+) -> tuple[np.ndarray, HandReferences]:
+    """The steps of grid ``t`` in [t_start_s, t_stop_s] and their hand references."""
+    i0 = int(np.searchsorted(t, t_start_s - 1e-9))
+    i1 = len(t) if t_stop_s is None else int(np.searchsorted(t, t_stop_s + 1e-9))
+    if i1 - i0 < 2:
+        raise ValueError(
+            f"the window [{t_start_s}, {t_stop_s}] s holds fewer than 2 control steps of the task"
+        )
+    sl = slice(i0, i1)
+    return t[sl], HandReferences(
+        t_s=hands.t_s[sl], T_world_hand=hands.T_world_hand[sl], twist_world=hands.twist_world[sl]
+    )
 
 
 def bare_physics_s(model: mujoco.MjModel, ctrl: np.ndarray, substeps: int) -> float:

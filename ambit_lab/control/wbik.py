@@ -26,7 +26,7 @@ solving it: :meth:`WholeBodyIK.build` returns an inspectable :class:`QpProblem`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import daqp
 import numpy as np
@@ -60,6 +60,16 @@ class BodyState(NamedTuple):
     waist_radps: np.ndarray  # (2,)
 
 
+class ExtraRows(Protocol):
+    """Extra linear rows of the b1 / soft QP (e.g. a test-time shift written as bounds for the
+    reactive baseline): called at every step with the configuration q (nq,) and the problem's
+    step ``dt_s`` [s]; returns ``(A (m, 18), lo (m,), hi (m,))`` with ``lo <= A x <= hi`` on the
+    reduced velocities x. The rows are kept through both fallbacks of an infeasible step (only
+    the acceleration cap and then the CoM rows are relaxed)."""
+
+    def __call__(self, q: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
 @dataclass
 class QpProblem:
     """``min 0.5 x'Hx + f'x  s.t.  lb <= x <= ub,  lbA <= A x <= ubA``."""
@@ -90,11 +100,15 @@ def pose_error_world(T_ref: np.ndarray, T: np.ndarray) -> np.ndarray:
 
 class WholeBodyIK:
     """The diff-IK QP of one robot. Call :meth:`reset` with the initial configuration (the feet
-    and the fence are anchored there), then :meth:`step` every ``cfg.dt_s``."""
+    and the fence are anchored there), then :meth:`step` every ``cfg.dt_s``. ``extra_rows``
+    adds rows to the b1 / soft QP (see :class:`ExtraRows`); None leaves the QP unchanged."""
 
-    def __init__(self, robot: Robot, cfg: WbikCfg | None = None) -> None:
+    def __init__(
+        self, robot: Robot, cfg: WbikCfg | None = None, extra_rows: ExtraRows | None = None
+    ) -> None:
         self.robot = robot
         self.cfg = cfg or WbikCfg()
+        self.extra_rows = extra_rows
         self.model = robot.pin_model
         self.data = self.model.createData()
         idx = robot.index
@@ -284,6 +298,11 @@ class WholeBodyIK:
         slab_hi = np.minimum(c_v, dprev + c_a)
         lo_rows.append(np.minimum(slab_lo, slab_hi))
         hi_rows.append(slab_hi)
+        if self.extra_rows is not None:
+            A_x, lo_x, hi_x = self.extra_rows(q, dt)
+            rows.append(A_x)
+            lo_rows.append(np.minimum(lo_x, hi_x))
+            hi_rows.append(hi_x)
         Jcom = pin.jacobianCenterOfMass(model, data, q, False)[:2]
         com = data.com[0][:2]
         A_poly, b_poly = self._polygon
@@ -351,7 +370,8 @@ class WholeBodyIK:
         x, status = self.solve(problem)
         if status >= 1:
             return x, -1
-        keep = n_leg + n_slab
+        assert self._polygon is not None
+        keep = len(problem.A) - len(self._polygon[1])  # legs, slabs, extra rows
         problem.A, problem.lbA, problem.ubA = (
             problem.A[:keep],
             problem.lbA[:keep],

@@ -21,8 +21,8 @@ from ambit_lab.model import Robot
 from ambit_lab.oracle.candidates import CandidateCfg
 from ambit_lab.oracle.dataset import done_episodes, read_episode, read_manifest
 from ambit_lab.oracle.episode import EpisodeResult, OracleCfg, run_episode
+from ambit_lab.planner.fan import Fan
 from ambit_lab.tasks import FAMILY_NAMES, Task, TaskSuiteCfg, sample_task, task_from_dict
-from ambit_lab.viz.fan import Fan
 from ambit_lab.viz.playback import Execution, Series, execution_series
 from ambit_lab.viz.task_draw import hand_target_poses
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ambit_lab.planner import ConstraintError, ConstraintSet
-from ambit_lab.viz.fan import TOLERANCE_NAMES
+from ambit_lab.planner.fan import TOLERANCE_NAMES
 
 STATE_SCHEMA = 1
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from ambit_lab.planner import ConstraintSet
-from ambit_lab.viz.fan import default_keep_out_box, tolerance_index
+from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
 
 CHROMIUM = Path("/usr/bin/chromium")
 SHOTS = Path(__file__).resolve().parents[2] / "results" / "app"

@@ -20,7 +20,7 @@ from ambit_lab.planner import (
     TorsoObstacle,
     WaistRange,
 )
-from ambit_lab.viz.fan import default_keep_out_box, tolerance_index
+from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
 from ambit_lab.viz.workbench_state import StateError, WorkbenchState
 
 
