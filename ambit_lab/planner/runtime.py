@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
 
+from ambit_lab.codec import HomeFrame
 from ambit_lab.control.body_reference import (
     BlendReference,
     BodyReference,
@@ -118,6 +120,7 @@ class RuntimeResult:
 
     record: RolloutRecord
     events: tuple[ReplanEvent, ...]
+    body_reference_dev: np.ndarray  # (N, 8) the body reference given at each step, from home
 
     @property
     def switches(self) -> int:
@@ -158,6 +161,15 @@ def executed_constraints(
     return {"satisfied": viol <= 0.0, "violation": viol}
 
 
+def _q_of(state: Any, waist_q: np.ndarray, q_home: np.ndarray) -> np.ndarray:
+    """A configuration (nq,) holding a body state's pelvis pose and waist (rest: home)."""
+    q = q_home.copy()
+    q[:3] = state.T_world_pelvis[:3, 3]
+    q[3:7] = pin.Quaternion(state.T_world_pelvis[:3, :3]).coeffs()
+    q[waist_q] = state.waist_rad
+    return q
+
+
 class Runtime:
     """The closed loop of one robot: a selector, a simulation, the commitment rules.
 
@@ -179,6 +191,7 @@ class Runtime:
         self.selector = selector
         self.cfg = cfg or RuntimeCfg()
         self.changes = changes
+        self._home_frame = HomeFrame.from_robot(robot)
 
     def __repr__(self) -> str:
         c = self.cfg
@@ -208,8 +221,15 @@ class Runtime:
         )
         return forced, True
 
-    def run(self, task: Task) -> RuntimeResult:
-        """Execute ``task`` under the receding-horizon planner."""
+    def run(self, task: Task, shifts: Sequence[tuple[float, ConstraintSet]] = ()) -> RuntimeResult:
+        """Execute ``task`` under the receding-horizon planner.
+
+        Args:
+            task: the task.
+            shifts: constraint sets that replace the selector's constraints from a time on
+                (``(t_s, constraints)``, e.g. a keep-out box drawn mid-run); the selector's own
+                constraints apply before the first.
+        """
         cfg, robot = self.cfg, self.robot
         sim = Simulation(
             robot, cfg.execution, executor="torque", cfg=cfg.rollout, changes=self.changes
@@ -227,8 +247,13 @@ class Runtime:
         next_replan = 0
         period = None if cfg.replan_s is None else max(1, round(cfg.replan_s / dt))
         T = task.duration_s
+        shifts = sorted(shifts, key=lambda s: s[0])
+        constraints0 = self.selector.constraints
+        ref_log = np.zeros((len(sim.t), 8))
         while not sim.done:
             k, t = sim.k, float(sim.t[sim.k])
+            while shifts and shifts[0][0] <= t + 1e-9:
+                self.selector.constraints = shifts.pop(0)[1]
             if (
                 pending is None
                 and next_replan is not None
@@ -270,9 +295,14 @@ class Runtime:
                     target, blend_end_s = new, t + cfg.blend_s
             if t >= blend_end_s and ref is not target:
                 ref = target
+            state = ref.at(t)
+            ref_log[k] = self._home_frame.body_deviation(_q_of(state, sim.ik.waist_q, robot.q_home))
             m = sim.step(ref)
+        self.selector.constraints = constraints0
         record = sim.record(planner=repr(self))
-        return RuntimeResult(record=record, events=tuple(events))
+        return RuntimeResult(
+            record=record, events=tuple(events), body_reference_dev=ref_log[: len(record)]
+        )
 
 
 __all__ = [

@@ -219,13 +219,30 @@ def remaining_segment(strategy: Strategy, t_s: np.ndarray) -> Strategy:
     )
 
 
+class FixedPlans:
+    """A fixed set of plans as the candidate source (tests, B4): at every replan each plan's
+    remaining segment on the window is a candidate."""
+
+    def __init__(self, strategies: Sequence[Strategy]) -> None:
+        if not strategies:
+            raise ValueError("FixedPlans: no strategies")
+        self.strategies = tuple(strategies)
+
+    def __len__(self) -> int:
+        return len(self.strategies)
+
+    def __repr__(self) -> str:
+        return f"FixedPlans(n={len(self.strategies)})"
+
+
 class Selector:
     """The non-learned selection of one robot under one set of test-time constraints.
 
     Args:
         robot: the robot (the controller's model).
         sampler: the learned model (any kind; a regressor gives the same plan K times, so use
-            K = 1 for B2). None: candidates must be given (:meth:`select`).
+            K = 1 for B2), or :class:`FixedPlans`. None: candidates must be given
+            (:meth:`select`).
         cfg: the selector configuration.
         constraints: hard constraints (strategy-space filter).
         soft_constraints: constraints that only add to ``C_constraint``.
@@ -235,7 +252,7 @@ class Selector:
     def __init__(
         self,
         robot: Robot,
-        sampler: Sampler | None,
+        sampler: Sampler | FixedPlans | None,
         cfg: SelectorCfg | None = None,
         *,
         constraints: ConstraintSet | None = None,
@@ -253,7 +270,7 @@ class Selector:
             [robot.T_world_frame(robot.q_home, f) for f in robot.cfg.hand_frames]
         )
         self.last_candidates: Candidates | None = None  # of the latest plan()
-        self.home = sampler.home if sampler is not None else HomeFrame.from_robot(robot)
+        self.home = sampler.home if isinstance(sampler, Sampler) else HomeFrame.from_robot(robot)
 
     def __repr__(self) -> str:
         n = len(self.constraints)
@@ -275,19 +292,25 @@ class Selector:
         segment."""
         if self.sampler is None:
             raise ValueError("Selector.candidates: no sampler; give the candidates to select()")
-        batch = self.sampler.sample(
-            task, self.cfg.k, t0_s=t0_s, seed=seed, body_dev=self.home.body_deviation(q)
-        )
-        strategies = list(self.sampler.strategies(batch))
-        z = [batch.z_dev]
+        if isinstance(self.sampler, FixedPlans):
+            t_s = self.window(task, t0_s)
+            strategies = [remaining_segment(p, t_s) for p in self.sampler.strategies]
+            z = [np.stack([p.z_dev for p in strategies])]
+        else:
+            batch = self.sampler.sample(
+                task, self.cfg.k, t0_s=t0_s, seed=seed, body_dev=self.home.body_deviation(q)
+            )
+            t_s = batch.t_s
+            strategies = list(self.sampler.strategies(batch))
+            z = [batch.z_dev]
         inc = None
         if incumbent is not None:
-            seg = remaining_segment(incumbent, batch.t_s)
+            seg = remaining_segment(incumbent, t_s)
             strategies.append(seg)
             z.append(seg.z_dev[None])
             inc = len(strategies) - 1
         return Candidates(
-            t_s=batch.t_s, strategies=tuple(strategies), z_dev=np.concatenate(z), incumbent=inc
+            t_s=t_s, strategies=tuple(strategies), z_dev=np.concatenate(z), incumbent=inc
         )
 
     def hand_targets(self, task: Task, t_s: np.ndarray) -> np.ndarray:
@@ -413,6 +436,7 @@ __all__ = [
     "SOURCES",
     "Candidates",
     "Commit",
+    "FixedPlans",
     "Selection",
     "Selector",
     "SelectorCfg",
