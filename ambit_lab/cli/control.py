@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import typer
 from rich.table import Table
 
 from ambit_lab.cli.common import JsonFlag, console, fail, print_json
+from ambit_lab.cli.learn import DEFAULT_CHECKPOINT
 
 
 def track_cmd(
@@ -51,7 +52,12 @@ def rollout_cmd(
     task_file: Annotated[Path, typer.Option("--task-file", help="A task file (.json, .yaml).")],
     robot: Annotated[str, typer.Option("--robot", help="Robot name (r1, g1).")] = "r1",
     mode: Annotated[
-        Literal["b1", "soft", "hard", "arms_only"], typer.Option("--mode", help="QP mode.")
+        Literal["b1", "soft", "hard", "arms_only", "ambit", "b2", "b3", "b4"],
+        typer.Option(
+            "--mode",
+            help="QP mode with a fixed plan (b1, soft, hard, arms_only), the planner (ambit) "
+            "or a baseline (b2 regressor, b3 per-pose model, b4 re-optimisation).",
+        ),
     ] = "b1",
     executor: Annotated[
         Literal["torque", "pd"], typer.Option("--executor", help="Torque QP or joint PD.")
@@ -62,13 +68,66 @@ def rollout_cmd(
     payload_kg: Annotated[
         float | None, typer.Option("--payload-kg", help="Wrist payload on both hands [kg].")
     ] = None,
+    ckpt: Annotated[
+        Path | None,
+        typer.Option(
+            "--ckpt",
+            help="Model checkpoint (ambit: default the shipped R1 CVAE; "
+            "b2: a regressor; b3: a per-pose model).",
+        ),
+    ] = None,
+    sampler: Annotated[
+        Literal["cvae", "flow", "fm", "any"],
+        typer.Option("--sampler", help="Refuse a checkpoint of another kind (ambit)."),
+    ] = "any",
+    k: Annotated[int, typer.Option("--k", help="Samples per replan (ambit).")] = 16,
+    replan_s: Annotated[
+        float,
+        typer.Option("--replan-s", help="Replan period [s]; 0: a single plan at t = 0."),
+    ] = 0.5,
+    latency: Annotated[
+        str,
+        typer.Option("--latency", help="Planning latency: zero, measured or SECONDS."),
+    ] = "zero",
+    execution: Annotated[
+        Literal["soft", "hard"], typer.Option("--execution", help="Plan execution (ambit, b2).")
+    ] = "soft",
+    no_fallback: Annotated[
+        bool, typer.Option("--no-fallback", help="No home fallback when nothing passes.")
+    ] = False,
+    constraints: Annotated[
+        Path | None,
+        typer.Option("--constraints", help="A constraint-set JSON (the planner's registry)."),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the run.")] = 0,
     record: Annotated[Path | None, typer.Option("--record", help="Save the record (.npz).")] = None,
     rrd: Annotated[Path | None, typer.Option("--rrd", help="Export a rerun recording.")] = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Execute a task in full MuJoCo dynamics; print validity per tolerance with the failing
     criteria, worst hand errors, t_sat, t_rec, the anticipation margin, torque saturation and
-    the wall time against bare physics."""
+    the wall time against bare physics. With ``--mode ambit|b2|b3|b4`` (or b1 with
+    ``--constraints``) also the planner's counts (plans, switches, fallbacks), its latency
+    figures, the strategy chosen at each replan and whether the executed trajectory satisfied
+    the constraints."""
+    if mode in ("ambit", "b2", "b3", "b4") or (mode == "b1" and constraints is not None):
+        summary, rec, rob, task = _planned_rollout(
+            task_file,
+            robot,
+            mode,
+            ckpt,
+            sampler,
+            k,
+            replan_s,
+            latency,
+            execution,
+            no_fallback,
+            constraints,
+            payload_kg,
+            seed,
+        )
+        _finish(summary, rec, rob, task, record, rrd, as_json)
+        return
     from ambit_lab.control.model_changes import WristPayload
     from ambit_lab.control.rollout import rollout
     from ambit_lab.control.strategy import Strategy
@@ -87,6 +146,62 @@ def rollout_cmd(
     except (TaskError, ModelError, ValueError, OSError) as err:
         fail(err)
     summary = {"task_file": str(task_file), **rollout_summary(rec, rob, t_sat)}
+    _finish(summary, rec, rob, task, record, rrd, as_json)
+
+
+def _planned_rollout(
+    task_file: Path,
+    robot: str,
+    mode: str,
+    ckpt: Path | None,
+    sampler: str,
+    k: int,
+    replan_s: float,
+    latency: str,
+    execution: str,
+    no_fallback: bool,
+    constraints: Path | None,
+    payload_kg: float | None,
+    seed: int,
+) -> tuple[dict[str, Any], Any, Any, Any]:
+    from ambit_lab.learn import LearnError
+    from ambit_lab.model import ModelError, load_robot
+    from ambit_lab.planner import ConstraintSet, PlannerError
+    from ambit_lab.planner.latency import LatencyCfg
+    from ambit_lab.planner.methods import MethodCfg, run_method
+    from ambit_lab.tasks import TaskError, load_task_file
+
+    try:
+        task = load_task_file(task_file)
+        rob = load_robot(robot)
+        cfg = MethodCfg(
+            method=mode,  # type: ignore[arg-type]
+            ckpt=ckpt if ckpt is not None or mode != "ambit" else DEFAULT_CHECKPOINT,
+            sampler_kind=None if sampler == "any" else sampler,
+            k=k,
+            replan_s=replan_s if replan_s > 0 else None,
+            latency=LatencyCfg.parse(latency),
+            execution=execution,  # type: ignore[arg-type]
+            fallback=not no_fallback,
+            constraints=ConstraintSet.load(constraints) if constraints else ConstraintSet(),
+            payload_kg=payload_kg or 0.0,
+            seed=seed,
+        )
+        rec, summary = run_method(rob, task, cfg)
+    except (TaskError, ModelError, PlannerError, LearnError, ValueError, OSError) as err:
+        fail(err)
+    return {"task_file": str(task_file), **summary}, rec, rob, task
+
+
+def _finish(
+    summary: dict[str, Any],
+    rec: Any,
+    rob: Any,
+    task: Any,
+    record: Path | None,
+    rrd: Path | None,
+    as_json: bool,
+) -> None:
     if record is not None:
         rec.save(record)
         summary["record"] = str(record)
@@ -104,6 +219,11 @@ def rollout_cmd(
         table.add_row(name, "yes" if v["valid"] else "no", failed or "-")
     console.print(table)
     for key in (
+        "plans",
+        "switches",
+        "fallbacks",
+        "plan_latency_ms_median",
+        "plan_latency_ms_p95",
         "worst_pos_err_m",
         "worst_rot_err_deg",
         "t_sat_s",
@@ -114,7 +234,8 @@ def rollout_cmd(
         "bare_physics_s",
         "ratio_to_bare_physics",
     ):
-        console.print(f"{key}: {summary[key]}")
+        if key in summary:
+            console.print(f"{key}: {summary[key]}")
     contact = summary["self_collision"]
     if contact is not None:
         first = contact["first"]

@@ -4,8 +4,11 @@ verification in cost order -> commitment with hysteresis.
 One replan at time t0 from the measured configuration q:
 
 1. **sample**: K plans over the remaining window [t0, T] from the model, conditioned on the
-   task's preview and the measured body deviation (:class:`~ambit_lab.learn.Sampler`); the
-   incumbent's remaining segment (resampled on the same window) is appended as a candidate;
+   task's preview and the measured body deviation (:class:`~ambit_lab.learn.Sampler`). A
+   decoded plan rarely starts at the measured body state (the demo CVAE's start 2-3 cm and
+   4 deg off home at t = 0), so each sample is *anchored* (:func:`anchor`): the offset at t0
+   is removed and fades out with a smoothstep over ``anchor_s`` (0.5 s); the incumbent's
+   remaining segment (resampled on the same window) is appended as a candidate;
 2. **filter**: the hard constraints' strategy-space checks (:class:`ConstraintSet`) strike
    candidates out, the incumbent included;
 3. **cost**: :class:`~ambit_lab.planner.cost.CostModel` on the survivors;
@@ -22,6 +25,7 @@ Every stage reports its counts and wall time (:class:`Selection`).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -49,6 +53,7 @@ class SelectorCfg:
     k: int = 16  # samples per replan
     max_verify: int = 6  # challengers verified at most, in cost order
     switch_margin: float = 0.15  # a challenger must be this much cheaper to displace [-]
+    anchor_s: float = 0.5  # a sample's start offset to the measured body fades over this [s]
     cost: CostCfg = field(default_factory=CostCfg)
     verify: VerifyCfg = field(default_factory=VerifyCfg)
 
@@ -207,6 +212,16 @@ class Selection:
         }
 
 
+def anchor(z_dev: np.ndarray, t_s: np.ndarray, body_dev: np.ndarray, anchor_s: float) -> np.ndarray:
+    """Plans (K, N, 8) moved to start at ``body_dev`` (8,): ``z + (body_dev - z(t0)) (1 - s)``
+    with ``s`` the smoothstep of ``(t - t0) / anchor_s`` (0: unchanged)."""
+    if anchor_s <= 0.0:
+        return z_dev
+    u = np.clip((t_s - t_s[0]) / anchor_s, 0.0, 1.0)
+    fade = 1.0 - u * u * (3.0 - 2.0 * u)  # (N,)
+    return z_dev + (body_dev - z_dev[:, :1, :]) * fade[None, :, None]
+
+
 def remaining_segment(strategy: Strategy, t_s: np.ndarray) -> Strategy:
     """``strategy`` resampled on the window times ``t_s`` (held past its own end)."""
     z, _ = strategy.coords(t_s)
@@ -297,10 +312,12 @@ class Selector:
             strategies = [remaining_segment(p, t_s) for p in self.sampler.strategies]
             z = [np.stack([p.z_dev for p in strategies])]
         else:
-            batch = self.sampler.sample(
-                task, self.cfg.k, t0_s=t0_s, seed=seed, body_dev=self.home.body_deviation(q)
-            )
+            body_dev = self.home.body_deviation(q)
+            batch = self.sampler.sample(task, self.cfg.k, t0_s=t0_s, seed=seed, body_dev=body_dev)
             t_s = batch.t_s
+            batch = dataclasses.replace(
+                batch, z_dev=anchor(batch.z_dev, t_s, body_dev, self.cfg.anchor_s)
+            )
             strategies = list(self.sampler.strategies(batch))
             z = [batch.z_dev]
         inc = None
@@ -362,7 +379,9 @@ class Selector:
             np.where(feasible, terms.total, np.inf),
             feasible,
             cands.incumbent,
-            lambda i: self.verifier.verify(cands.strategies[i], task, hands, t0_s, q),
+            lambda i: self.verifier.verify(
+                cands.strategies[i], task, hands, t0_s, q, blend=i != cands.incumbent
+            ),
             max_verify=self.cfg.max_verify,
             switch_margin=self.cfg.switch_margin,
         )

@@ -1,6 +1,12 @@
 """Verification of a body plan (paper Sec. IV-C): an arms-only kinematic pass over the next
 second of the plan from the current measured state.
 
+A plan that would replace the executed reference enters through the same blend as in
+execution: the pass follows ``BlendReference(hold of the measured body, plan, t0, blend_s)``,
+so a sample that does not start exactly at the measured body state (a decoded plan rarely
+does) is judged on the motion the runtime would command, not on a jump at t0. The incumbent's
+segment, already being executed, is verified without a blend.
+
 The kinematic :class:`~ambit_lab.control.Simulation` in ``arms_only`` mode prescribes the body
 to the plan (a :class:`~ambit_lab.control.PlanReference`) and lets the arms' QP track the hands
 over [t0, t0 + horizon]; the plan passes when both hands stay within ``pos_tol_m`` (2 cm) at
@@ -18,7 +24,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ambit_lab.control.body_reference import PlanReference
+from ambit_lab.control.body_reference import (
+    BlendReference,
+    BodyReference,
+    HoldReference,
+    PlanReference,
+)
 from ambit_lab.control.config import WbikCfg
 from ambit_lab.control.hands import HandReferences
 from ambit_lab.control.simulation import RolloutCfg, Simulation
@@ -35,6 +46,7 @@ class VerifyCfg:
     horizon_s: float = 1.0  # length of the pass [s]
     pos_tol_m: float = 0.02  # both hands within this at every step [m]
     payload_com_margin_m: float = 0.01  # payload check: CoM this far inside the polygon [m]
+    blend_s: float = 0.3  # entry blend of a new plan (the runtime's switch blend) [s]
     wbik: WbikCfg = field(default_factory=WbikCfg)
 
 
@@ -80,7 +92,14 @@ class Verifier:
         return f"Verifier(robot={self.robot.name!r}, horizon_s={self.cfg.horizon_s})"
 
     def verify(
-        self, strategy: Strategy, task: Task, hands: HandReferences, t0_s: float, q0: np.ndarray
+        self,
+        strategy: Strategy,
+        task: Task,
+        hands: HandReferences,
+        t0_s: float,
+        q0: np.ndarray,
+        *,
+        blend: bool = True,
     ) -> Verdict:
         """Run the pass of ``strategy`` from the measured configuration ``q0`` at ``t0_s``.
 
@@ -89,11 +108,17 @@ class Verifier:
             task: the task; ``hands``: its hand references on the whole task's control grid.
             t0_s: the replan time [s] (a step of the control grid).
             q0: measured configuration (nq,) at t0.
+            blend: enter the plan through the switch blend from the measured body (a new
+                plan); False for the incumbent.
         """
         wall0 = time.perf_counter()
         cfg, sim = self.cfg, self.sim
         t_stop = min(t0_s + cfg.horizon_s, task.duration_s)
-        ref = PlanReference(strategy, sim.dt_s, t_end_s=t_stop + sim.dt_s, t_start_s=t0_s)
+        ref: BodyReference = PlanReference(
+            strategy, sim.dt_s, t_end_s=t_stop + sim.dt_s, t_start_s=t0_s
+        )
+        if blend:
+            ref = BlendReference(HoldReference(sim.ik.body_state(q0)), ref, t0_s, cfg.blend_s)
         m = sim.reset(task, hands=hands, q0=q0, t_start_s=t0_s, t_stop_s=t_stop)
         worst, steps = float(m.err_pos_m.max()), 0
         loaded = bool(self.payload_kg.any())

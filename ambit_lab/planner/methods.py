@@ -1,0 +1,151 @@
+"""The closed-loop methods of E3/E4 as one call: the planner (``ambit``) and the baselines
+``b1`` (with a shift as QP bounds), ``b2`` (the regressor's single output through the same
+runtime), ``b3`` (per-pose model, 50 ms replanning) and ``b4`` (16 restarts), each executed in
+full dynamics and summarised in one JSON-ready dict (what ``ambit rollout --mode ...`` prints).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from ambit_lab.control.model_changes import ModelChange, WristPayload
+from ambit_lab.control.record import RolloutRecord
+from ambit_lab.control.track import frozen_body_t_sat_s
+from ambit_lab.control.validity import rollout_summary
+from ambit_lab.learn.sampler import Sampler
+from ambit_lab.model import Robot
+from ambit_lab.planner.constraints import ConstraintSet
+from ambit_lab.planner.exceptions import PlannerError
+from ambit_lab.planner.latency import LatencyCfg
+from ambit_lab.planner.runtime import Execution, Runtime, RuntimeCfg, executed_constraints
+from ambit_lab.planner.selector import Selector, SelectorCfg
+from ambit_lab.tasks import Task
+
+Method = Literal["ambit", "b1", "b2", "b3", "b4"]
+METHODS: tuple[str, ...] = ("ambit", "b1", "b2", "b3", "b4")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MethodCfg:
+    """One closed-loop method and its variant.
+
+    Attributes:
+        method: ``ambit``, ``b1``, ``b2``, ``b3`` or ``b4``.
+        ckpt: the model checkpoint (ambit: any kind; b2: a regressor; b3: a per-pose model).
+        sampler_kind: refuse a checkpoint of another kind (None: any).
+        k: samples per replan (b2: forced to 1).
+        replan_s: replan period [s]; None: a single plan at t = 0.
+        latency: zero, measured or fixed.
+        execution: soft or hard.
+        fallback: hold home when nothing passes verification.
+        constraints: the test-time shift (filters; B1: bounds where expressible).
+        payload_kg: wrist payload on each wrist [kg] (0: none).
+        seed: the run's seed.
+    """
+
+    method: Method = "ambit"
+    ckpt: Path | None = None
+    sampler_kind: str | None = None
+    k: int = 16
+    replan_s: float | None = 0.5
+    latency: LatencyCfg = field(default_factory=LatencyCfg)
+    execution: Execution = "soft"
+    fallback: bool = True
+    constraints: ConstraintSet = field(default_factory=ConstraintSet)
+    payload_kg: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise PlannerError(f"method: {self.method!r} is not one of {', '.join(METHODS)}")
+        if self.k < 1:
+            raise PlannerError(f"k: must be >= 1; got {self.k}")
+
+    def changes(self) -> tuple[ModelChange, ...]:
+        return (WristPayload(mass_kg=self.payload_kg),) if self.payload_kg > 0 else ()
+
+
+def _sampler(cfg: MethodCfg, robot: Robot, kind: str | None) -> Sampler:
+    if cfg.ckpt is None:
+        raise PlannerError(f"method {cfg.method}: needs a checkpoint (--ckpt)")
+    sampler = Sampler.from_path(cfg.ckpt, robot=robot.name)
+    want = kind or cfg.sampler_kind
+    if want is not None and sampler.ckpt.kind != want:
+        raise PlannerError(
+            f"method {cfg.method}: {cfg.ckpt} is a {sampler.ckpt.kind} checkpoint, not {want}"
+        )
+    return sampler
+
+
+def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord, dict[str, Any]]:
+    """Run one method on one task in full dynamics; the record and a JSON-ready summary
+    (validity per tolerance, the runtime's counts and latencies, the executed constraints)."""
+    changes = cfg.changes()
+    extra: dict[str, Any] = {"method": cfg.method}
+    if cfg.method in ("ambit", "b2"):
+        sampler = _sampler(cfg, robot, "regressor" if cfg.method == "b2" else None)
+        k = 1 if cfg.method == "b2" else cfg.k
+        payload = (cfg.payload_kg, cfg.payload_kg)
+        selector = Selector(
+            robot, sampler, SelectorCfg(k=k), constraints=cfg.constraints, payload_kg=payload
+        )
+        rcfg = RuntimeCfg(
+            execution=cfg.execution,
+            replan_s=cfg.replan_s,
+            fallback=cfg.fallback,
+            latency=cfg.latency,
+            seed=cfg.seed,
+        )
+        res = Runtime(robot, selector, rcfg, changes).run(task)
+        rec = res.record
+        extra |= res.summary() | {
+            "sampler": sampler.ckpt.kind,
+            "preview": sampler.ckpt.preview,
+            "k": k,
+            "replan_s": cfg.replan_s,
+            "latency": cfg.latency.label(),
+            "execution": cfg.execution,
+            "fallback_enabled": cfg.fallback,
+        }
+    elif cfg.method == "b1":
+        from ambit_lab.planner.baselines.b1 import run_b1
+
+        rec = run_b1(robot, task, cfg.constraints, changes=changes)
+        extra["qp_bounds"] = rec.meta["qp_bounds"]
+    elif cfg.method == "b4":
+        from ambit_lab.planner.baselines.b4 import B4
+
+        rec, plan = B4(robot, constraints=cfg.constraints).run(task, cfg.seed, changes)
+        extra |= {
+            "plans": 1,
+            "switches": 0,
+            "fallbacks": int(plan.chosen is None),
+            "plan_latency_ms_median": 1e3 * plan.wall_s,
+            "plan_latency_ms_p95": 1e3 * plan.wall_s,
+            "b4": plan.to_dict(),
+        }
+    else:
+        from ambit_lab.planner.baselines.b3 import B3Model, run_b3
+
+        if cfg.ckpt is None:
+            raise PlannerError("method b3: needs a per-pose model (--ckpt, from train_b3)")
+        rec, info = run_b3(robot, task, B3Model.load(cfg.ckpt), changes=changes)
+        extra |= info
+    t_sat, _ = frozen_body_t_sat_s(robot, task)
+    summary = rollout_summary(rec, robot, t_sat)
+    summary["constraints"] = executed_constraints(rec, robot, cfg.constraints) | {
+        "n": len(cfg.constraints)
+    }
+    for tol, v in summary["validity"].items():
+        summary[f"success_{tol}"] = bool(v["valid"] and summary["constraints"]["satisfied"])
+    summary |= extra
+    return rec, {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+        for k, v in summary.items()
+    }
+
+
+__all__ = ["METHODS", "Method", "MethodCfg", "run_method"]
