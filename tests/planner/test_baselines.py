@@ -1,0 +1,47 @@
+"""Baselines: B1 with a shift as QP bounds (full dynamics), B4 re-optimisation."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ambit_lab.model import Robot
+from ambit_lab.planner import ConstraintSet, WaistRange, executed_constraints
+from ambit_lab.planner.baselines.b1 import run_b1
+from ambit_lab.planner.baselines.b4 import B4, B4Cfg
+from ambit_lab.tasks import Task
+from tests.planner.conftest import box_ahead
+
+
+def test_b1_with_a_keep_out_box_as_bounds_stays_out_of_the_box(r1: Robot, task: Task) -> None:
+    """Unbounded, B1's pelvis moves into a box 1.5 cm ahead; with the box as a QP bound it
+    stays out (to the executed overshoot, under 2 mm) and the hands still track."""
+    box = ConstraintSet((box_ahead(r1),))
+    free = run_b1(r1, task)
+    assert executed_constraints(free, r1, box)["violation"] > 0.01
+    bounded = run_b1(r1, task, box)
+    assert bounded.meta["qp_bounds"] == 1
+    assert executed_constraints(bounded, r1, box)["violation"] < 2e-3
+    assert bounded.err_pos_m.max() < 0.02 and not bounded.fell.any()
+
+
+def test_b1_without_constraints_is_the_plain_reactive_qp(r1: Robot, task: Task) -> None:
+    """An empty constraint set leaves B1 bit-identical to the unbounded run."""
+    a, b = run_b1(r1, task), run_b1(r1, task, ConstraintSet())
+    assert np.array_equal(a.q, b.q)
+
+
+def test_b4_picks_the_cheapest_surviving_restart(r1: Robot, task: Task) -> None:
+    """B4 tracks its restarts, strikes out those that violate the constraints and executes the
+    cheapest survivor; its latency is measured."""
+    free = B4(r1, B4Cfg(n_restarts=4)).plan(task, seed=1)
+    peak = [float(np.abs(p.z_dev[:, 6:8]).max()) for p in free.strategies]
+    lim = float(np.median(peak))  # strikes out about half of the restarts
+    cs = ConstraintSet((WaistRange(lo_rad=(-lim, -lim), hi_rad=(lim, lim)),))
+    b4 = B4(r1, B4Cfg(n_restarts=4), constraints=cs)
+    rec, plan = b4.run(task, seed=1)
+    assert len(plan.strategies) == 4 and plan.wall_s > 0.0
+    assert plan.feasible.tolist() == cs.filter(plan.strategies).tolist()
+    assert 0 < plan.feasible.sum() < 4
+    assert plan.index is not None and plan.feasible[plan.index]
+    assert plan.costs[plan.index] == plan.costs[plan.feasible].min()
+    assert rec.meta["b4"]["index"] == plan.index
