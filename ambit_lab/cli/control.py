@@ -248,3 +248,35 @@ def _finish(
                 f"  {' - '.join(p['bodies'])}: from {p['first_t_s']:.2f} s, {p['steps']} steps, "
                 f"max {1e3 * p['max_depth_m']:.1f} mm"
             )
+
+
+def train_b3_cmd(
+    data: Annotated[Path, typer.Option("--data", help="An oracle data set (folder).")],
+    out: Annotated[Path, typer.Option("--out", help="Where to write the B3 model (.pt).")],
+    robot: Annotated[str, typer.Option("--robot", help="Robot name (r1, g1).")] = "r1",
+    epochs: Annotated[int, typer.Option("--epochs", help="Full-batch Adam epochs.")] = 300,
+    seed: Annotated[int, typer.Option("--seed", help="Training seed.")] = 0,
+    as_json: JsonFlag = False,
+) -> None:
+    """Train the B3 per-pose model (current hand target -> pelvis and waist state) on the
+    executed states of an oracle data set's valid candidates."""
+    from ambit_lab.model import ModelError, load_robot
+    from ambit_lab.oracle.exceptions import OracleError
+    from ambit_lab.planner import PlannerError
+    from ambit_lab.planner.baselines.b3 import B3TrainCfg, train_b3
+
+    try:
+        rob = load_robot(robot)
+        model = train_b3(rob, data, B3TrainCfg(epochs=epochs, seed=seed))
+        model.save(out)
+    except (ModelError, OracleError, PlannerError, ValueError, OSError) as err:
+        fail(err)
+    info = {
+        "out": str(out),
+        "pairs": model.payload["n_pairs"],
+        "train_loss": model.payload["train_loss"],
+    }
+    if as_json:
+        print_json(info)
+        return
+    console.print(info)

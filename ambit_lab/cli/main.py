@@ -20,6 +20,7 @@ app.add_typer(hardware.app, name="hw")
 app.command("app")(app_cmd)
 app.command("track")(control.track_cmd)
 app.command("rollout")(control.rollout_cmd)
+app.command("train-b3")(control.train_b3_cmd)
 app.command("train")(learn.train_cmd)
 app.command("sample")(learn.sample_cmd)
 

@@ -89,3 +89,15 @@ def plan_lower(plan_forward: Strategy) -> Strategy:
     z[:, 2] -= 0.015 * u * u * (3.0 - 2.0 * u)
     s = plan_forward
     return Strategy(t, z, s.p_world_pelvis_home_m, s.R_world_pelvis_home, s.waist_home_rad)
+
+
+@pytest.fixture(scope="session")
+def regressor_ckpt(r1: Robot, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A B2 regressor trained for 3 epochs on the shipped demo data (a few seconds)."""
+    from ambit_lab.codec import HomeFrame
+    from ambit_lab.learn import TrainCfg, build_dataset, save_checkpoint, train_on_dataset
+
+    data = Path(__file__).resolve().parents[2] / "data" / "r1_demo"
+    ds = build_dataset(data, HomeFrame.from_robot(r1))
+    ckpt, _ = train_on_dataset(ds, "regressor", cfg=TrainCfg(max_epochs=3))
+    return save_checkpoint(ckpt, tmp_path_factory.mktemp("b2") / "reg.pt")

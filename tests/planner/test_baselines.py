@@ -1,15 +1,22 @@
-"""Baselines: B1 with a shift as QP bounds (full dynamics), B4 re-optimisation."""
+"""Baselines in full dynamics: B1 with a shift as QP bounds, B2 through the runtime, B3 per-pose
+model, B4 re-optimisation."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from ambit_lab.model import Robot
-from ambit_lab.planner import ConstraintSet, WaistRange, executed_constraints
+from ambit_lab.planner import ConstraintSet, PlannerError, WaistRange, executed_constraints
 from ambit_lab.planner.baselines.b1 import run_b1
+from ambit_lab.planner.baselines.b3 import B3TrainCfg, run_b3, train_b3
 from ambit_lab.planner.baselines.b4 import B4, B4Cfg
 from ambit_lab.tasks import Task
-from tests.planner.conftest import box_ahead
+from tests.planner.conftest import CKPT, box_ahead
+
+DEMO = Path(__file__).resolve().parents[2] / "data" / "r1_demo"
 
 
 def test_b1_with_a_keep_out_box_as_bounds_stays_out_of_the_box(r1: Robot, task: Task) -> None:
@@ -45,3 +52,28 @@ def test_b4_picks_the_cheapest_surviving_restart(r1: Robot, task: Task) -> None:
     assert plan.index is not None and plan.feasible[plan.index]
     assert plan.costs[plan.index] == plan.costs[plan.feasible].min()
     assert rec.meta["b4"]["index"] == plan.index
+
+
+def test_b2_runs_the_regressor_once_per_replan_through_the_runtime(
+    r1: Robot, task: Task, regressor_ckpt: Path
+) -> None:
+    """B2 is the same runtime with the regressor's single output (K = 1): every replan has one
+    sample (plus the incumbent), and a CVAE checkpoint is refused for B2."""
+    from ambit_lab.planner.methods import MethodCfg, run_method
+
+    _, s = run_method(r1, task, MethodCfg(method="b2", ckpt=regressor_ckpt, replan_s=1.0))
+    assert s["sampler"] == "regressor" and s["k"] == 1 and s["plans"] == 3
+    assert all(e["counts"]["sampled"] == 1 for e in s["replans"])
+    with pytest.raises(PlannerError, match="not regressor"):
+        run_method(r1, task, MethodCfg(method="b2", ckpt=CKPT))
+
+
+def test_b3_trains_on_executed_states_and_replans_every_50_ms(r1: Robot, task: Task) -> None:
+    """The per-pose model trains on the demo data's executed states, round-trips through a
+    file and replans every 50 ms (60 updates on a 3 s task) in full dynamics."""
+    model = train_b3(r1, DEMO, B3TrainCfg(epochs=20, stride=8))
+    assert model.payload["n_pairs"] > 1000
+    rec, info = run_b3(r1, task, model)
+    assert info["updates"] == 60 and len(rec) == 301 and not rec.fell.any()
+    x = np.zeros((1, 12))
+    assert model.predict(x).shape == (1, 8)
