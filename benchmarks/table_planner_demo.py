@@ -3,7 +3,7 @@ the mild and strict tolerances, switches and fallbacks per episode, plan latency
 of the shipped demo data (mostly the demo CVAE's own training episodes) and on fresh tasks
 sampled from the suite's distribution (unseen).
 
-    .venv/bin/python benchmarks/table_planner_demo.py [--fresh 6] [--out results/planner/demo_table.json]
+    .venv/bin/python benchmarks/table_planner_demo.py [--fresh 6] [--out PATH.json]
 """
 
 from __future__ import annotations

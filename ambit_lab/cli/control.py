@@ -172,21 +172,25 @@ def _planned_rollout(
     from ambit_lab.tasks import TaskError, load_task_file
 
     try:
+        lat = LatencyCfg.parse(latency)
+        shift = ConstraintSet.load(constraints) if constraints else ConstraintSet()
         task = load_task_file(task_file)
-        rob = load_robot(robot)
         cfg = MethodCfg(
             method=mode,  # type: ignore[arg-type]
             ckpt=ckpt if ckpt is not None or mode != "ambit" else DEFAULT_CHECKPOINT,
             sampler_kind=None if sampler == "any" else sampler,
             k=k,
             replan_s=replan_s if replan_s > 0 else None,
-            latency=LatencyCfg.parse(latency),
+            latency=lat,
             execution=execution,  # type: ignore[arg-type]
             fallback=not no_fallback,
-            constraints=ConstraintSet.load(constraints) if constraints else ConstraintSet(),
+            constraints=shift,
             payload_kg=payload_kg or 0.0,
             seed=seed,
         )
+        if mode in ("b2", "b3") and ckpt is None:
+            raise PlannerError(f"--mode {mode} needs a checkpoint (--ckpt)")
+        rob = load_robot(robot)
         rec, summary = run_method(rob, task, cfg)
     except (TaskError, ModelError, PlannerError, LearnError, ValueError, OSError) as err:
         fail(err)

@@ -63,8 +63,8 @@ def test_rollout_ambit_json(tmp_path: Path) -> None:
 
 
 def test_rollout_b1_with_constraints_and_bad_inputs(tmp_path: Path) -> None:
-    """`--mode b1 --constraints` runs B1 with the box as QP bounds; a regressor is required for
-    b2 and an unreadable latency is refused, each with exit code 2 and a message."""
+    """`--mode b1 --constraints` runs B1 with the box as QP bounds; b2 without a checkpoint and
+    an unreadable latency are refused, each with exit code 2 and a message."""
     task_file = tmp_path / "reach.json"
     save_task_file(reach_task(), task_file)
     box_file = tmp_path / "box.json"
