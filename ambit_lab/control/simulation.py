@@ -168,6 +168,7 @@ class Simulation:
         if executor == "kinematic" and (changes or push is not None):
             raise ValueError("the kinematic executor has no physics: no model changes or pushes")
         self.robot, self.mode, self.executor = robot, mode, executor
+        self._mode0 = mode
         self.cfg = cfg or RolloutCfg()
         self.changes, self.push = changes, push
         self.dt_s = self.cfg.wbik.dt_s
@@ -271,6 +272,13 @@ class Simulation:
         return self._measure()
 
     # --- one control step --------------------------------------------------------------------
+    def set_mode(self, mode: Mode) -> None:
+        """Change the diff-IK mode from the next step on (e.g. a planner falling back to the
+        reactive b1 tracker and back); the record's ``meta["mode"]`` keeps the initial mode."""
+        if mode not in MODES:
+            raise ValueError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
+        self.mode = mode
+
     def body_reference_for_step(self, body: BodyReference | None) -> BodyState | None:
         """The body state the diff-IK is given at the current step: the current step's (soft),
         the next step's (hard, arms-only; the frozen body when ``body`` is None), none (b1)."""
@@ -465,7 +473,7 @@ class Simulation:
             "task_id": task.task_id,
             "family": task.family,
             "duration_s": task.duration_s,
-            "mode": self.mode,
+            "mode": self._mode0,
             "executor": self.executor,
             "changes": [asdict(c) | {"type": type(c).__name__} for c in self.changes],
             "push": asdict(self.push) if self.push is not None else None,

@@ -11,8 +11,13 @@ start while a plan is still pending waits for it to land. On taking effect:
 - a switch (a new plan) blends from the current reference into it over ``blend_s`` (0.3 s,
   :class:`~ambit_lab.control.BlendReference`);
 - keeping the incumbent changes nothing;
-- a fallback (nothing passed verification) blends into the home reference
-  (:class:`~ambit_lab.control.HoldReference` of home) and holds it until the next replan.
+- a fallback (nothing passed verification) holds the home reference
+  (:class:`~ambit_lab.control.HoldReference` of home) until the next replan, through the
+  reactive tracker: with ``fallback_tracker="b1"`` (default) the diff-IK switches to b1 mode
+  (home posture reference, no strategy term), so an unsolvable task degrades to B1's
+  behaviour as the paper describes; with ``"hold"`` the soft / hard executor follows the home
+  hold (blended in), which adds the strategy term's pull toward home to B1's QP. Leaving a b1
+  fallback, the blend into the new plan starts from the tracker's current body state.
   With ``fallback=False`` the runtime instead keeps the incumbent (if it survived the filter)
   or takes the cheapest survivor unverified; home only if nothing survives the filter.
 
@@ -61,6 +66,7 @@ class RuntimeCfg:
     execution: Execution = "soft"
     replan_s: float | None = 0.5  # None: a single plan at t = 0
     fallback: bool = True
+    fallback_tracker: Literal["b1", "hold"] = "b1"
     blend_s: float = 0.3
     min_remaining_s: float = 1.0  # no replan with less of the task left [s]
     latency: LatencyCfg = field(default_factory=LatencyCfg)
@@ -70,6 +76,8 @@ class RuntimeCfg:
     def __post_init__(self) -> None:
         if self.execution not in EXECUTIONS:
             raise PlannerError(f"execution: {self.execution!r} is not one of soft, hard")
+        if self.fallback_tracker not in ("b1", "hold"):
+            raise PlannerError(f"fallback_tracker: {self.fallback_tracker!r} is not b1 or hold")
         if self.replan_s is not None and not self.replan_s > 0.0:
             raise PlannerError(f"replan_s: must be > 0 (or None); got {self.replan_s}")
 
@@ -286,10 +294,17 @@ class Runtime:
                 new: BodyReference | None = None
                 if sel.fallback:
                     new, incumbent = home, None
+                    if cfg.fallback_tracker == "b1":
+                        sim.set_mode("b1")
+                        ref = target = home
+                        new = None
                 elif sel.chosen is not incumbent:
                     incumbent = sel.chosen
                     assert incumbent is not None
                     new = PlanReference(incumbent, dt, t_end_s=T + dt, t_start_s=t)
+                    if sim.mode == "b1":  # leaving the reactive fallback
+                        sim.set_mode(cfg.execution)
+                        ref = HoldReference(sim.ik.body_state(sim.q_ref))
                 if new is not None and new is not target:
                     ref = BlendReference(ref, new, t, cfg.blend_s)
                     target, blend_end_s = new, t + cfg.blend_s

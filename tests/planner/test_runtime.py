@@ -22,6 +22,7 @@ from ambit_lab.planner import (
     executed_constraints,
     stack_candidates,
 )
+from ambit_lab.planner.baselines.b1 import run_b1
 from ambit_lab.tasks import Task
 from tests.planner.conftest import CKPT, box_ahead
 
@@ -67,7 +68,8 @@ def test_hysteresis_keeps_the_incumbent_against_a_ten_percent_cheaper_challenger
 
 def test_constraint_that_excludes_every_sample_falls_back_to_home(r1: Robot, task: Task) -> None:
     """A torso obstacle 10 cm below the home pelvis strikes out every sample: each replan
-    falls back, says so, and the body reference stays at home."""
+    falls back, says so, the body reference stays at home, and the run is exactly B1's (the
+    reactive tracker holds home); with the "hold" fallback it is not."""
     cap = ConstraintSet((TorsoObstacle(z_max_m=float(r1.q_home[2]) - 0.1),))
     sel = Selector(r1, Sampler.from_path(CKPT), SelectorCfg(k=4), constraints=cap)
     res = Runtime(r1, sel, RuntimeCfg(replan_s=1.0)).run(task)
@@ -77,6 +79,9 @@ def test_constraint_that_excludes_every_sample_falls_back_to_home(r1: Robot, tas
         assert e.selection.counts["survivors"] == 0 and e.selection.counts["verified"] == 0
     assert res.fallbacks == 3 and res.summary()["fallbacks"] == 3
     assert np.abs(res.body_reference_dev).max() < 1e-9
+    assert np.array_equal(res.record.q, run_b1(r1, task).q)
+    hold = Runtime(r1, sel, RuntimeCfg(replan_s=1.0, fallback_tracker="hold")).run(task)
+    assert hold.fallbacks == 3 and not np.array_equal(hold.record.q, res.record.q)
 
 
 def test_blended_reference_is_continuous_at_a_switch(
