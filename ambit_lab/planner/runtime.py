@@ -21,8 +21,12 @@ start while a plan is still pending waits for it to land. On taking effect:
   With ``fallback=False`` the runtime instead keeps the incumbent (if it survived the filter)
   or takes the cheapest survivor unverified; home only if nothing survives the filter.
 
-Before the first plan lands the reference is home. The run is deterministic for a seed (the
-sampler's seed at replan i is ``1000 * seed + i``), except with measured latency.
+Selection alone enforces the test-time constraints on the *plans*; the soft executor may still
+push the executed body across them when the hand tasks demand it (measured: 1.7 cm into a
+keep-out box on a forward reach). ``bounds_in_tracker`` also writes the current constraints'
+QP bounds into the tracker (:mod:`ambit_lab.planner.bounds`, as for B1), a variant the paper
+does not have. Before the first plan lands the reference is home. The run is deterministic for
+a seed (the sampler's seed at replan i is ``1000 * seed + i``), except with measured latency.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.simulation import RolloutCfg, Simulation
 from ambit_lab.control.strategy import Strategy
 from ambit_lab.model import Robot
+from ambit_lab.planner.bounds import live_bound_rows
 from ambit_lab.planner.constraints import ConstraintSet
 from ambit_lab.planner.exceptions import PlannerError
 from ambit_lab.planner.latency import LatencyCfg, effect_step
@@ -67,6 +72,7 @@ class RuntimeCfg:
     replan_s: float | None = 0.5  # None: a single plan at t = 0
     fallback: bool = True
     fallback_tracker: Literal["b1", "hold"] = "b1"
+    bounds_in_tracker: bool = False  # the constraints' QP bounds in the tracker too
     blend_s: float = 0.3
     min_remaining_s: float = 1.0  # no replan with less of the task left [s]
     latency: LatencyCfg = field(default_factory=LatencyCfg)
@@ -239,8 +245,23 @@ class Runtime:
                 constraints apply before the first.
         """
         cfg, robot = self.cfg, self.robot
+        rows = (
+            live_bound_rows(
+                lambda: self.selector.constraints,
+                robot.q_home[:3],
+                robot.index.waist_q,
+                cfg.rollout.wbik,
+            )
+            if cfg.bounds_in_tracker
+            else None
+        )
         sim = Simulation(
-            robot, cfg.execution, executor="torque", cfg=cfg.rollout, changes=self.changes
+            robot,
+            cfg.execution,
+            executor="torque",
+            cfg=cfg.rollout,
+            changes=self.changes,
+            extra_rows=rows,
         )
         dt = sim.dt_s
         hands = hand_references(robot, task, task.control_times_s(dt), robot.q_home)

@@ -32,7 +32,8 @@ def test_box_that_the_incumbent_violates_forces_a_switch(
 ) -> None:
     """A keep-out box drawn at 0.5 s in front of the pelvis strikes out the incumbent (which
     moves forward later): the runtime switches to the plan that stays behind, and the executed
-    pelvis (hard execution: the body follows the plan) never enters the box."""
+    pelvis never enters the box, under hard execution (the body follows the plan) and under
+    soft execution with the box's bounds in the tracker."""
     lean = ConstraintSet((ForbiddenLean(max_deg=1.0),))  # excludes plan_behind at first
     box = ConstraintSet((box_ahead(r1),))
     assert lean.filter([plan_forward, plan_behind]).tolist() == [True, False]
@@ -47,6 +48,10 @@ def test_box_that_the_incumbent_violates_forces_a_switch(
     assert res.switches >= 1 and res.fallbacks == 0
     assert executed_constraints(res.record, r1, box)["violation"] < 2e-3  # [m]
     assert sel.constraints is lean  # the shift does not outlive the run
+    soft = Runtime(r1, sel, RuntimeCfg(replan_s=0.5, bounds_in_tracker=True))
+    res_soft = soft.run(task, shifts=[(0.5, box)])
+    assert res_soft.switches >= 1
+    assert executed_constraints(res_soft.record, r1, box)["violation"] < 2e-3
 
 
 def test_hysteresis_keeps_the_incumbent_against_a_ten_percent_cheaper_challenger(
