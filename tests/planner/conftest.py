@@ -91,13 +91,31 @@ def plan_lower(plan_forward: Strategy) -> Strategy:
     return Strategy(t, z, s.p_world_pelvis_home_m, s.R_world_pelvis_home, s.waist_home_rad)
 
 
-@pytest.fixture(scope="session")
-def regressor_ckpt(r1: Robot, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A B2 regressor trained for 3 epochs on the shipped demo data (a few seconds)."""
-    from ambit_lab.codec import HomeFrame
-    from ambit_lab.learn import TrainCfg, build_dataset, save_checkpoint, train_on_dataset
+def _train(r1: Robot, kind: str, out: Path, preview: bool = True) -> Path:
+    """A checkpoint of ``kind`` trained for 3 epochs on the shipped demo data (seconds)."""
+    from ambit_lab.codec import ConditionCfg, HomeFrame
+    from ambit_lab.learn import (
+        DatasetCfg,
+        TrainCfg,
+        build_dataset,
+        save_checkpoint,
+        train_on_dataset,
+    )
 
     data = Path(__file__).resolve().parents[2] / "data" / "r1_demo"
-    ds = build_dataset(data, HomeFrame.from_robot(r1))
-    ckpt, _ = train_on_dataset(ds, "regressor", cfg=TrainCfg(max_epochs=3))
-    return save_checkpoint(ckpt, tmp_path_factory.mktemp("b2") / "reg.pt")
+    cfg = DatasetCfg(condition=ConditionCfg(preview=preview))
+    ds = build_dataset(data, HomeFrame.from_robot(r1), cfg)
+    ckpt, _ = train_on_dataset(ds, kind, cfg=TrainCfg(max_epochs=3))
+    return save_checkpoint(ckpt, out)
+
+
+@pytest.fixture(scope="session")
+def regressor_ckpt(r1: Robot, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A B2 regressor (3 epochs on the demo data)."""
+    return _train(r1, "regressor", tmp_path_factory.mktemp("b2") / "reg.pt")
+
+
+@pytest.fixture(scope="session")
+def flow_no_preview_ckpt(r1: Robot, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A coupling flow without preview (3 epochs on the demo data)."""
+    return _train(r1, "flow", tmp_path_factory.mktemp("flow") / "flow.pt", preview=False)

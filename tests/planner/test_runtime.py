@@ -3,6 +3,8 @@ blending, simulated latency, determinism."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from ambit_lab.control import HandReferences, Strategy
@@ -140,3 +142,23 @@ def test_run_is_deterministic_for_a_seed(r1: Robot, task: Task) -> None:
 
     (q1, c1), (q2, c2) = run(), run()
     assert np.array_equal(q1, q2) and c1 == c2
+
+
+def test_variants_run_with_any_checkpoint_kind(
+    r1: Robot, task: Task, flow_no_preview_ckpt: Path
+) -> None:
+    """The runtime's variants are configuration: a no-preview coupling flow, K = 4, hard
+    execution without fallback, a single plan at t = 0 all run closed loop."""
+    from ambit_lab.planner.methods import MethodCfg, run_method
+
+    cfg = MethodCfg(
+        ckpt=flow_no_preview_ckpt,
+        sampler_kind="flow",
+        k=4,
+        replan_s=None,
+        execution="hard",
+        fallback=False,
+    )
+    rec, s = run_method(r1, task, cfg)
+    assert s["sampler"] == "flow" and s["preview"] is False and s["plans"] == 1
+    assert s["execution"] == "hard" and s["fallbacks"] == 0 and len(rec) == 301
