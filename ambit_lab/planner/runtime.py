@@ -279,62 +279,66 @@ class Runtime:
         shifts = sorted(shifts, key=lambda s: s[0])
         constraints0 = self.selector.constraints
         ref_log = np.zeros((len(sim.t), 8))
-        while not sim.done:
-            k, t = sim.k, float(sim.t[sim.k])
-            while shifts and shifts[0][0] <= t + 1e-9:
-                self.selector.constraints = shifts.pop(0)[1]
-            if (
-                pending is None
-                and next_replan is not None
-                and k >= next_replan
-                and T - t >= cfg.min_remaining_s - 1e-9
-            ):
-                sel, forced = self._plan(task, hands, t, m.q, incumbent, len(events))
-                latency_ms = sel.timings_ms["total"]
-                delay = cfg.latency.delay_s(1e-3 * latency_ms)
-                k_eff = effect_step(k, delay, dt)
-                events.append(
-                    ReplanEvent(
-                        index=len(events),
-                        t_s=t,
-                        t_effect_s=None,
-                        latency_ms=latency_ms,
-                        delay_s=delay,
-                        had_incumbent=incumbent is not None,
-                        selection=sel,
-                        forced=forced,
+        try:
+            while not sim.done:
+                k, t = sim.k, float(sim.t[sim.k])
+                while shifts and shifts[0][0] <= t + 1e-9:
+                    self.selector.constraints = shifts.pop(0)[1]
+                if (
+                    pending is None
+                    and next_replan is not None
+                    and k >= next_replan
+                    and T - t >= cfg.min_remaining_s - 1e-9
+                ):
+                    sel, forced = self._plan(task, hands, t, m.q, incumbent, len(events))
+                    latency_ms = sel.timings_ms["total"]
+                    delay = cfg.latency.delay_s(1e-3 * latency_ms)
+                    k_eff = effect_step(k, delay, dt)
+                    events.append(
+                        ReplanEvent(
+                            index=len(events),
+                            t_s=t,
+                            t_effect_s=None,
+                            latency_ms=latency_ms,
+                            delay_s=delay,
+                            had_incumbent=incumbent is not None,
+                            selection=sel,
+                            forced=forced,
+                        )
                     )
+                    pending = (k_eff, len(events) - 1)
+                    next_replan = None if period is None else max(k + period, k_eff)
+                if pending is not None and k >= pending[0]:
+                    ev = events[pending[1]]
+                    events[pending[1]] = dataclasses.replace(ev, t_effect_s=t)
+                    sel = ev.selection
+                    pending = None
+                    new: BodyReference | None = None
+                    if sel.fallback:
+                        new, incumbent = home, None
+                        if cfg.fallback_tracker == "b1":
+                            sim.set_mode("b1")
+                            ref = target = home
+                            new = None
+                    elif sel.chosen is not incumbent:
+                        incumbent = sel.chosen
+                        assert incumbent is not None
+                        new = PlanReference(incumbent, dt, t_end_s=T + dt, t_start_s=t)
+                        if sim.mode == "b1":  # leaving the reactive fallback
+                            sim.set_mode(cfg.execution)
+                            ref = HoldReference(sim.ik.body_state(sim.q_ref))
+                    if new is not None and new is not target:
+                        ref = BlendReference(ref, new, t, cfg.blend_s)
+                        target, blend_end_s = new, t + cfg.blend_s
+                if t >= blend_end_s and ref is not target:
+                    ref = target
+                state = ref.at(t)
+                ref_log[k] = self._home_frame.body_deviation(
+                    _q_of(state, sim.ik.waist_q, robot.q_home)
                 )
-                pending = (k_eff, len(events) - 1)
-                next_replan = None if period is None else max(k + period, k_eff)
-            if pending is not None and k >= pending[0]:
-                ev = events[pending[1]]
-                events[pending[1]] = dataclasses.replace(ev, t_effect_s=t)
-                sel = ev.selection
-                pending = None
-                new: BodyReference | None = None
-                if sel.fallback:
-                    new, incumbent = home, None
-                    if cfg.fallback_tracker == "b1":
-                        sim.set_mode("b1")
-                        ref = target = home
-                        new = None
-                elif sel.chosen is not incumbent:
-                    incumbent = sel.chosen
-                    assert incumbent is not None
-                    new = PlanReference(incumbent, dt, t_end_s=T + dt, t_start_s=t)
-                    if sim.mode == "b1":  # leaving the reactive fallback
-                        sim.set_mode(cfg.execution)
-                        ref = HoldReference(sim.ik.body_state(sim.q_ref))
-                if new is not None and new is not target:
-                    ref = BlendReference(ref, new, t, cfg.blend_s)
-                    target, blend_end_s = new, t + cfg.blend_s
-            if t >= blend_end_s and ref is not target:
-                ref = target
-            state = ref.at(t)
-            ref_log[k] = self._home_frame.body_deviation(_q_of(state, sim.ik.waist_q, robot.q_home))
-            m = sim.step(ref)
-        self.selector.constraints = constraints0
+                m = sim.step(ref)
+        finally:
+            self.selector.constraints = constraints0
         record = sim.record(planner=repr(self))
         return RuntimeResult(
             record=record, events=tuple(events), body_reference_dev=ref_log[: len(record)]

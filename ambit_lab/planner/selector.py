@@ -95,14 +95,13 @@ def commit(
     order = [int(i) for i in np.argsort(costs, kind="stable") if feasible[i]]
     inc_ok = incumbent is not None and bool(feasible[incumbent])
     verdicts: list[tuple[int, Verdict]] = []
-    inc_verdict: Verdict | None = None
     best: int | None = None  # the cheapest passing challenger that did not clear the margin
     tried = 0
     for i in order:
         if i == incumbent:
-            inc_verdict = verify(i)
-            verdicts.append((i, inc_verdict))
-            if inc_verdict.passed:
+            v = verify(i)  # the incumbent is verified whenever reached, beyond max_verify too
+            verdicts.append((i, v))
+            if v.passed:
                 return Commit(index=i, switched=False, verdicts=tuple(verdicts))
             inc_ok = False
             if best is not None:
@@ -119,13 +118,7 @@ def commit(
         if not inc_ok or costs[i] < (1.0 - switch_margin) * costs[incumbent]:  # type: ignore[index]
             return Commit(index=i, switched=True, verdicts=tuple(verdicts))
         best = i
-    if best is not None and inc_ok and inc_verdict is None:  # incumbent beyond the order's end
-        assert incumbent is not None
-        inc_verdict = verify(incumbent)
-        verdicts.append((incumbent, inc_verdict))
-        if inc_verdict.passed:
-            return Commit(index=incumbent, switched=False, verdicts=tuple(verdicts))
-    if best is not None:
+    if best is not None:  # the incumbent, verified after it, failed
         return Commit(index=best, switched=True, verdicts=tuple(verdicts))
     return Commit(index=None, switched=False, verdicts=tuple(verdicts))
 
