@@ -46,7 +46,7 @@ from ambit_lab.control.model_changes import ModelChange, executed_model
 from ambit_lab.control.record import SLIP_M, RolloutRecord
 from ambit_lab.control.tolerance import Tolerance
 from ambit_lab.control.torque_qp import TorqueQP, TorqueQpCfg
-from ambit_lab.control.wbik import BodyState, WholeBodyIK
+from ambit_lab.control.wbik import BodyState, ExtraRows, WholeBodyIK
 from ambit_lab.model import Robot
 from ambit_lab.model.support import halfplanes
 from ambit_lab.tasks import Task
@@ -164,6 +164,10 @@ class Simulation:
         while not sim.done:
             sim.step(reference)  # a BodyReference; may change between steps
         record = sim.record()
+
+    ``extra_rows`` adds linear rows to the diff-IK QP in b1 and soft modes (see
+    :class:`~ambit_lab.control.wbik.ExtraRows`; the reactive baseline with a test-time shift
+    as bounds).
     """
 
     def __init__(
@@ -175,6 +179,7 @@ class Simulation:
         cfg: RolloutCfg | None = None,
         changes: tuple[ModelChange, ...] = (),
         push: Push | None = None,
+        extra_rows: ExtraRows | None = None,
     ) -> None:
         if executor not in EXECUTORS:
             raise ValueError(f"unknown executor {executor!r}; executors: {', '.join(EXECUTORS)}")
@@ -183,16 +188,19 @@ class Simulation:
         if executor == "kinematic" and (changes or push is not None):
             raise ValueError("the kinematic executor has no physics: no model changes or pushes")
         self.robot, self.mode, self.executor = robot, mode, executor
+        self._mode0 = mode
         self.cfg = cfg or RolloutCfg()
         self.changes, self.push = changes, push
         self.dt_s = self.cfg.wbik.dt_s
         self.backend = resolve_backend(self.cfg.backend)
-        ik_cls, tq_cls = (
-            (fast.FastWholeBodyIK, fast.FastTorqueQP)
-            if self.backend == "fast"
-            else (WholeBodyIK, TorqueQP)
+        fast_qp = self.backend == "fast"
+        # the compiled diff-IK has no extra rows: with them, the Python one solves it
+        self.ik: WholeBodyIK = (
+            fast.FastWholeBodyIK(robot, self.cfg.wbik)
+            if fast_qp and extra_rows is None
+            else WholeBodyIK(robot, self.cfg.wbik, extra_rows)
         )
-        self.ik: WholeBodyIK = ik_cls(robot, self.cfg.wbik)
+        tq_cls = fast.FastTorqueQP if fast_qp else TorqueQP
         self.tq: TorqueQP | None = tq_cls(robot, self.cfg.torque) if executor == "torque" else None
         self.pin_data = robot.pin_model.createData()
         self._fast_measure = fast.FastMeasure(robot) if self.backend == "fast" else None
@@ -233,6 +241,8 @@ class Simulation:
         q0: np.ndarray | None = None,
         home: BodyState | None = None,
         stop_on_failure: Tolerance | None = None,
+        t_start_s: float = 0.0,
+        t_stop_s: float | None = None,
     ) -> Measurement:
         """Start ``task`` from the home keyframe (physics) or ``q0`` (kinematic) and measure.
 
@@ -246,6 +256,11 @@ class Simulation:
                 this tolerance (hands outside it, a fall, slip, the CoM outside the support
                 polygon); ``meta["stopped_early"]`` then says so. Labels at this and every
                 tighter tolerance are unchanged by stopping.
+            t_start_s, t_stop_s: run only the steps of the task's control grid in
+                [t_start_s, t_stop_s] [s] (default: the whole task), e.g. a kinematic pass over
+                the next second of a plan from a measured ``q0`` (the planner's verification).
+                ``hands``, when given, lie on the whole task's grid; steps keep the task's
+                times, so body references are queried at absolute task times.
         """
         robot = self.robot
         self._wall0 = time.perf_counter()
@@ -263,6 +278,8 @@ class Simulation:
             raise ValueError(
                 f"hand references have {len(self.hands.t_s)} steps, the task {len(self.t)}"
             )
+        if t_start_s != 0.0 or t_stop_s is not None:
+            self.t, self.hands = _window(self.t, self.hands, t_start_s, t_stop_s)
         self.ik.reset(q.copy(), home=home or self.ik.body_state(robot.q_home))
         if self.tq is not None:
             self.tq.reset(q)
@@ -286,6 +303,13 @@ class Simulation:
         return self._measure()
 
     # --- one control step --------------------------------------------------------------------
+    def set_mode(self, mode: Mode) -> None:
+        """Change the diff-IK mode from the next step on (e.g. a planner falling back to the
+        reactive b1 tracker and back); the record's ``meta["mode"]`` keeps the initial mode."""
+        if mode not in MODES:
+            raise ValueError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
+        self.mode = mode
+
     def body_reference_for_step(self, body: BodyReference | None) -> BodyState | None:
         """The body state the diff-IK is given at the current step: the current step's (soft),
         the next step's (hard, arms-only; the frozen body when ``body`` is None), none (b1)."""
@@ -501,7 +525,7 @@ class Simulation:
             "task_id": task.task_id,
             "family": task.family,
             "duration_s": task.duration_s,
-            "mode": self.mode,
+            "mode": self._mode0,
             "executor": self.executor,
             "backend": self.backend,
             "changes": [asdict(c) | {"type": type(c).__name__} for c in self.changes],
@@ -515,6 +539,22 @@ class Simulation:
         }
         arrays = {name: a[:m] for name, a in self.rec.items()}
         return RolloutRecord(t_s=self.t[:m].copy(), **arrays, meta=info)
+
+
+def _window(
+    t: np.ndarray, hands: HandReferences, t_start_s: float, t_stop_s: float | None
+) -> tuple[np.ndarray, HandReferences]:
+    """The steps of grid ``t`` in [t_start_s, t_stop_s] and their hand references."""
+    i0 = int(np.searchsorted(t, t_start_s - 1e-9))
+    i1 = len(t) if t_stop_s is None else int(np.searchsorted(t, t_stop_s + 1e-9))
+    if i1 - i0 < 2:
+        raise ValueError(
+            f"the window [{t_start_s}, {t_stop_s}] s holds fewer than 2 control steps of the task"
+        )
+    sl = slice(i0, i1)
+    return t[sl], HandReferences(
+        t_s=hands.t_s[sl], T_world_hand=hands.T_world_hand[sl], twist_world=hands.twist_world[sl]
+    )
 
 
 def bare_physics_s(model: mujoco.MjModel, ctrl: np.ndarray, substeps: int) -> float:
