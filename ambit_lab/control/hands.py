@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ambit_lab.control.wbik import HandsRef
 from ambit_lab.model import Robot
@@ -37,7 +36,16 @@ def hand_references(robot: Robot, task: Task, t_s: np.ndarray, q0: np.ndarray) -
     tw = np.zeros((*T.shape[:2], 6))
     tw[..., :3] = (Tp[..., :3, 3] - Tm[..., :3, 3]) / (2 * FD_DT_S)
     dR = Tp[..., :3, :3] @ np.swapaxes(Tm[..., :3, :3], -1, -2)  # (N, 2, 3, 3), tiny rotations
-    tw[..., 3:] = Rotation.from_matrix(dR.reshape(-1, 3, 3)).as_rotvec().reshape(
-        *T.shape[:2], 3
-    ) / (2 * FD_DT_S)
+    # log of a rotation below pi/2: the axis-angle from its skew part (exact, vectorised)
+    w = 0.5 * np.stack(
+        [
+            dR[..., 2, 1] - dR[..., 1, 2],
+            dR[..., 0, 2] - dR[..., 2, 0],
+            dR[..., 1, 0] - dR[..., 0, 1],
+        ],
+        axis=-1,
+    )
+    s = np.linalg.norm(w, axis=-1, keepdims=True)  # sin(theta)
+    scale = np.where(s > 1e-12, np.arcsin(np.minimum(s, 1.0)) / np.maximum(s, 1e-300), 1.0)
+    tw[..., 3:] = w * scale / (2 * FD_DT_S)
     return HandReferences(t_s=t_s, T_world_hand=T, twist_world=tw)
