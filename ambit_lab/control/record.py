@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ambit_lab.tasks.atomic import atomic_savez
 
 RECORD_SCHEMA = 2
 SLIP_M = 0.02  # foot displacement that counts as slip [m]
@@ -94,16 +95,7 @@ class RolloutRecord:
         path = Path(path)
         arrays = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "meta"}
         meta = {"schema": RECORD_SCHEMA, **self.meta}
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".npz", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, meta_json=np.array(json.dumps(meta)), **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        atomic_savez(path, meta, arrays)
         return path
 
     @classmethod

@@ -33,7 +33,6 @@ import hashlib
 import json
 import multiprocessing as mp
 import os
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -67,6 +66,7 @@ from ambit_lab.oracle.episode import CRITERIA, EpisodeResult
 from ambit_lab.oracle.exceptions import OracleInputError
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import task_from_dict
+from ambit_lab.tasks.atomic import atomic_savez
 
 #: Checkpoint file names that ``ambit exp run e1e2 --ckpt-dir`` looks for, by model name.
 MODEL_FILES: dict[str, str] = {
@@ -266,20 +266,7 @@ class EpisodeEval:
     def save(self, path: Path) -> None:
         """Write atomically (temporary file, fsync, rename)."""
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(
-                    fh,
-                    meta_json=np.array(json.dumps(self.meta)),
-                    **{n: getattr(self, n) for n in self._ARRAYS},
-                )
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        atomic_savez(path, self.meta, {n: getattr(self, n) for n in self._ARRAYS})
 
     @classmethod
     def load(cls, path: Path) -> EpisodeEval:

@@ -18,7 +18,6 @@ kind or the other preview setting, naming the field that differs.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,6 +36,7 @@ from ambit_lab.learn.base import StrategyModel
 from ambit_lab.learn.exceptions import CheckpointError, CheckpointMismatchError
 from ambit_lab.learn.models import MODEL_KINDS, build_model
 from ambit_lab.learn.split import Split
+from ambit_lab.tasks.atomic import atomic_write
 
 CHECKPOINT_SCHEMA = 1
 _KEYS = (
@@ -157,14 +157,8 @@ def save_checkpoint(ckpt: Checkpoint, path: str | os.PathLike[str]) -> Path:
     """Write the checkpoint atomically (temporary file in the same folder, then rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        torch.save(ckpt.to_payload(), tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    payload = ckpt.to_payload()
+    atomic_write(path, lambda tmp: torch.save(payload, tmp))
     return path
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -26,6 +25,7 @@ import numpy as np
 
 from ambit_lab.oracle.episode import EpisodeResult
 from ambit_lab.oracle.exceptions import OracleError
+from ambit_lab.tasks.atomic import atomic_savez, atomic_write_bytes
 
 SCHEMA = 1
 MANIFEST = "manifest.json"
@@ -44,33 +44,13 @@ def episode_path(root: Path, episode: int) -> Path:
     return root / "episodes" / f"ep_{episode:06d}.npz"
 
 
-def _atomic_write(path: Path, write: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        dir_fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def write_episode(root: Path, episode: int, result: EpisodeResult) -> Path:
     """Write one episode atomically."""
     arrays = {f.name: getattr(result, f.name) for f in fields(result) if f.name != "meta"}
     meta = {"schema": SCHEMA, "episode": episode, **result.meta}
     path = episode_path(root, episode)
-    _atomic_write(
-        path, lambda fh: np.savez_compressed(fh, meta_json=np.array(json.dumps(meta)), **arrays)
-    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_savez(path, meta, arrays)  # temporary ".ep_*.tmp" beside it: see clean_partial
     return path
 
 
@@ -106,7 +86,7 @@ def clean_partial(root: Path) -> list[Path]:
 def write_manifest(root: Path, manifest: dict[str, Any]) -> None:
     root.mkdir(parents=True, exist_ok=True)
     text = json.dumps({"schema": SCHEMA, **manifest}, indent=2, sort_keys=True) + "\n"
-    _atomic_write(root / MANIFEST, lambda fh: fh.write(text.encode()))
+    atomic_write_bytes(root / MANIFEST, text.encode())
 
 
 def read_manifest(root: Path) -> dict[str, Any]:

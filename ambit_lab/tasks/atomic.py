@@ -7,10 +7,14 @@ leaves no temporary file behind.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 
 @contextlib.contextmanager
@@ -53,3 +57,16 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], object]) 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` atomically."""
     atomic_write(path, lambda tmp: tmp.write_bytes(data))
+
+
+def atomic_savez(
+    path: str | os.PathLike[str], meta: dict[str, Any], arrays: Mapping[str, np.ndarray]
+) -> None:
+    """Write ``arrays`` and ``meta`` (as the JSON string array ``meta_json``) to one compressed
+    ``.npz`` at ``path``, atomically (the records, episodes and evaluations of the project)."""
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:  # a file object: savez would append ".npz" to a path
+            np.savez_compressed(fh, meta_json=np.array(json.dumps(meta)), **arrays)
+
+    atomic_write(path, write)
