@@ -242,16 +242,26 @@ def import_cmd(
     simulated: Annotated[
         bool | None, typer.Option("--simulated/--real", help="Header: simulated?")
     ] = None,
+    layout: Annotated[
+        Literal["project", "unitree_hg", "joint_state"] | None,
+        typer.Option("--layout", help="MCAP topic layout (default: detected from the topics)."),
+    ] = None,
+    state_topic: Annotated[
+        str | None, typer.Option("--state-topic", help="MCAP: the state topic, if several.")
+    ] = None,
+    command_topic: Annotated[
+        str | None, typer.Option("--command-topic", help="MCAP: the LowCmd topic, if several.")
+    ] = None,
+    imu_topic: Annotated[
+        str | None, typer.Option("--imu-topic", help="MCAP: the Imu topic, if several.")
+    ] = None,
 ) -> None:
     """Import a CSV or MCAP (ROS 2) log into the native parquet format. Header fields given as
-    options override (or, for a file without an ambit header, supply) the file's."""
-    from ambit_lab.hardware import (
-        LogImportError,
-        LogSchemaError,
-        import_csv,
-        import_mcap,
-        write_log,
-    )
+    options override (or, for a file without an ambit header, supply) the file's. An MCAP bag
+    may be the project's own, Unitree's /lowstate (+ /lowcmd) or a sensor_msgs/JointState
+    recording (+ Imu); the layout and the gains' source are printed."""
+    from ambit_lab.hardware import LogImportError, LogSchemaError, import_csv, write_log
+    from ambit_lab.hardware.importers import read_mcap
     from ambit_lab.model import ModelError, load_robot_cfg
 
     given: dict[str, object] = {}
@@ -265,12 +275,28 @@ def import_cmd(
             given["supported"] = supported
         if simulated is not None:
             given["simulated"] = simulated
-        reader = import_csv if fmt == "csv" else import_mcap
-        log = reader(src, header=given or None)
+        if fmt == "csv":
+            log = import_csv(src, header=given or None)
+        else:
+            res = read_mcap(
+                src,
+                header=given or None,
+                layout=layout,
+                state_topic=state_topic,
+                command_topic=command_topic,
+                imu_topic=imu_topic,
+            )
+            log = res.log
+            topics = ", ".join(f"{k} {v}" for k, v in res.topics.items())
+            console.print(f"layout {res.layout} ({escape(topics)})")
+            detail = log.header.meta.get("gains_detail", "the command topics")
+            console.print(f"gains from {res.gains_source}: {escape(str(detail))}")
+            for note in res.notes:
+                err_console.print(f"[yellow]note:[/yellow] {escape(note)}")
         write_log(log, out)
     except (LogImportError, LogSchemaError, ModelError, OSError) as err:
         fail(err)
-    console.print(f"imported {src} -> {out}: {log}")
+    console.print(f"imported {src} -> {out}: {escape(repr(log))}")
 
 
 if __name__ == "__main__":

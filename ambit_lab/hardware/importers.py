@@ -18,6 +18,10 @@ The time base is ``/joint_states``' header stamp minus an offset: the ``t0_ns`` 
 latest message at or before each sample (log time for the gain arrays, which have no stamp).
 Joint names are matched by name, in any order. The ``ambit_log`` metadata record carries the
 log header; a bag from a robot without it imports when ``header=`` gives the fields.
+
+Bags as robots record them (Unitree's ``/lowstate`` and ``/lowcmd``, or plain
+``sensor_msgs/msg/JointState``) import too: :func:`read_mcap` detects the layout from the topics
+(:mod:`ambit_lab.hardware.mcap_layouts`).
 """
 
 from __future__ import annotations
@@ -35,6 +39,20 @@ from mcap_ros2.writer import Writer as Ros2Writer
 
 from ambit_lab.hardware.exceptions import LogImportError, LogSchemaError
 from ambit_lab.hardware.log_schema import EncoderLog, LogHeader
+from ambit_lab.hardware.mcap_layouts import (
+    JOINT_STATE,
+    LAYOUTS,
+    LOWSTATE,
+    Layout,
+    McapImport,
+    detect_layout,
+    layout_error,
+    list_channels,
+    mcap_file,
+    read_joint_state,
+    read_unitree_hg,
+)
+from ambit_lab.model import ModelError, load_robot_cfg
 
 CSV_MAGIC = "# ambit-encoder-log "
 METADATA_NAME = "ambit_log"
@@ -214,8 +232,9 @@ def _hold_index(t_ref: np.ndarray, t_msg: np.ndarray, topic: str, where: str) ->
     return order[k]
 
 
-def import_mcap(path: str | Path, *, header: dict[str, Any] | None = None) -> EncoderLog:
-    """Read a ROS 2 MCAP bag (see the module docstring); ``header`` fields override the bag's.
+def _read_project(path: Path, *, header: dict[str, Any] | None = None) -> EncoderLog:
+    """Read a bag in the project's layout (see the module docstring); ``header`` fields override
+    the bag's.
 
     Raises:
         LogImportError: a topic missing, a joint missing from a message, no header.
@@ -306,3 +325,85 @@ def import_mcap(path: str | Path, *, header: dict[str, Any] | None = None) -> En
         imu_gyro_radps=gyro,
         imu_acc_mps2=acc,
     )
+
+
+def read_mcap(
+    path: str | Path,
+    *,
+    header: dict[str, Any] | None = None,
+    layout: Layout | None = None,
+    state_topic: str | None = None,
+    command_topic: str | None = None,
+    imu_topic: str | None = None,
+) -> McapImport:
+    """Read an MCAP bag (a ``.mcap`` file or a ``ros2 bag`` folder) in any layout
+    (:mod:`ambit_lab.hardware.mcap_layouts`); ``header`` fields override the bag's.
+
+    Args:
+        path: the bag.
+        header: header fields (robot, joint_names, command_sha256, supported, simulated, ...);
+            a robot's bag has no ambit header, so they are needed there.
+        layout: ``project``, ``unitree_hg`` or ``joint_state``; ``None`` detects it from the topics.
+        state_topic, command_topic, imu_topic: topics to read where the bag has several of a type.
+
+    Raises:
+        LogImportError: no layout fits (the message lists the topics found and what each layout
+            needs), a topic or joint missing, no header.
+        LogSchemaError: values off the schema.
+    """
+    path = mcap_file(Path(path))
+    where = str(path)
+    channels = list_channels(path)
+    if layout is None:
+        layout = detect_layout(channels, TOPICS, where)
+    elif layout not in LAYOUTS:
+        raise LogImportError(f"layout {layout!r} is not one of {list(LAYOUTS)}")
+    if layout == "project":
+        missing = [t for t in TOPICS.values() if t not in channels]
+        if missing:
+            raise layout_error(channels, where, f"layout project lacks {missing}")
+        log = _read_project(path, header=header)
+        return McapImport(log=log, layout="project", gains_source="command", topics=dict(TOPICS))
+    needed = LOWSTATE if layout == "unitree_hg" else JOINT_STATE
+    if needed not in channels.values():
+        raise layout_error(channels, where, f"layout {layout} needs a {needed} topic")
+    found = None
+    with path.open("rb") as f:
+        for record in make_reader(f).iter_metadata():
+            if record.name == METADATA_NAME:
+                found = json.loads(record.metadata["header"])
+    head = _header_from(found, header, where)
+    try:
+        cfg = load_robot_cfg(head.robot)
+    except ModelError as err:
+        raise LogImportError(f"{where}: header robot {head.robot!r}: {err}") from None
+    if tuple(head.joint_names) != cfg.joint_names:
+        raise LogImportError(
+            f"{where}: header joint_names {list(head.joint_names)} are not {cfg.name}'s "
+            f"{list(cfg.joint_names)}"
+        )
+    if layout == "unitree_hg":
+        return read_unitree_hg(
+            path, head, cfg, channels, state_topic=state_topic, command_topic=command_topic
+        )
+    return read_joint_state(path, head, cfg, channels, state_topic=state_topic, imu_topic=imu_topic)
+
+
+def import_mcap(
+    path: str | Path,
+    *,
+    header: dict[str, Any] | None = None,
+    layout: Layout | None = None,
+    state_topic: str | None = None,
+    command_topic: str | None = None,
+    imu_topic: str | None = None,
+) -> EncoderLog:
+    """Read an MCAP bag in any layout; :func:`read_mcap`'s log (same arguments and errors)."""
+    return read_mcap(
+        path,
+        header=header,
+        layout=layout,
+        state_topic=state_topic,
+        command_topic=command_topic,
+        imu_topic=imu_topic,
+    ).log
