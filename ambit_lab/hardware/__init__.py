@@ -37,9 +37,10 @@ from ambit_lab.hardware.gate import (
     gate_command,
     gate_file,
 )
-from ambit_lab.hardware.importers import import_csv, import_mcap, write_csv, write_mcap
+from ambit_lab.hardware.importers import import_csv, import_mcap, read_mcap, write_csv, write_mcap
 from ambit_lab.hardware.inverse_dynamics import ContactCfg, PlannedTorques, planned_joint_torques
 from ambit_lab.hardware.log_schema import EncoderLog, LogHeader, column_names, read_log, write_log
+from ambit_lab.hardware.mcap_layouts import McapImport
 from ambit_lab.hardware.supported_sim import SupportedRobot, SupportedSimCfg, simulate_supported
 
 __all__ = [
@@ -60,6 +61,7 @@ __all__ = [
     "LogHeader",
     "LogImportError",
     "LogSchemaError",
+    "McapImport",
     "PlannedTorques",
     "RampCfg",
     "SealError",
@@ -79,6 +81,7 @@ __all__ = [
     "make_command_file",
     "planned_joint_torques",
     "read_log",
+    "read_mcap",
     "results_table",
     "save_command_file",
     "simulate_supported",

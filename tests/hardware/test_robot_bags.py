@@ -15,8 +15,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from typer.testing import CliRunner
 
 from ambit_lab.cli.hardware import app
-from ambit_lab.hardware import LogImportError, read_log
-from ambit_lab.hardware.importers import read_mcap
+from ambit_lab.hardware import LogImportError, read_log, read_mcap
 from ambit_lab.hardware.unitree_hg import MOTOR_JOINTS, SKIPPED_MOTORS
 from ambit_lab.model import load_robot_cfg, resolve_asset_dir
 
@@ -184,6 +183,13 @@ def test_motor_table_is_the_mjcf_actuator_order() -> None:
         assert table == expected, robot
         assert tuple(k for k, j in enumerate(table) if j is None) == SKIPPED_MOTORS
         assert sorted(j for j in table if j) == sorted(cfg.joint_names)
+        skipped = {motors[k] for k in SKIPPED_MOTORS}
+        assert skipped == set(cfg.locked_joints or cfg_removed_joints(cfg)), robot
+
+
+def cfg_removed_joints(cfg: Any) -> tuple[str, ...]:
+    """The R1's MJCF dummies (removed bodies) carry the joints of the skipped slots."""
+    return tuple(f"{body}_joint" for body in cfg.removed_bodies)
 
 
 @pytest.mark.parametrize("robot", ["r1", "g1"])
