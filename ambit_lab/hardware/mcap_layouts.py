@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -151,10 +152,16 @@ def _read_topics(path: Path, topics: list[str]) -> dict[str, tuple[np.ndarray, l
     got: dict[str, tuple[list[int], list[Any]]] = {t: ([], []) for t in topics}
     with path.open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
-            stamps, msgs = got[channel.topic]
-            stamps.append(_stamp_ns(message, decoded))
-            msgs.append(decoded)
+        try:
+            for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
+                stamps, msgs = got[channel.topic]
+                stamps.append(_stamp_ns(message, decoded))
+                msgs.append(decoded)
+        except McapError as err:
+            raise LogImportError(
+                f"{path}: cannot decode {topics} with the bag's own message definitions ({err}); "
+                "messages must be CDR with ros2msg schemas, as ros2 bag record -s mcap stores them"
+            ) from None
     out = {}
     for t, (stamps, msgs) in got.items():
         order = np.argsort(np.asarray(stamps, dtype=np.int64), kind="stable")

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from typer.testing import CliRunner
@@ -304,3 +306,20 @@ def test_cli_prints_layout_and_gains_source(typestore: Any, tmp_path: Path) -> N
     assert read_log(out).header.meta["gains_source"] == "robot_config"
     res = CliRunner().invoke(app, [*args, "--layout", "joint_state", "--out", str(out)])
     assert res.exit_code == 2 and "Topics found" in res.output
+
+
+def test_undecodable_schema_is_refused(typestore: Any, tmp_path: Path) -> None:
+    """A LowState channel whose schema is IDL (not ros2msg) is refused, saying what decodes."""
+    vals = motor_values(np.random.default_rng(5))
+    bag = write_unitree_bag(typestore, tmp_path / "bag", vals, command=False)
+    path = tmp_path / "idl.mcap"  # the same CDR payloads under an IDL schema
+    with (bag / "bag.mcap").open("rb") as f, path.open("wb") as out:
+        w = McapWriter(out)
+        w.start(profile="ros2")
+        sid = w.register_schema("unitree_hg/msg/LowState", "ros2idl", b"module unitree_hg {};")
+        cid = w.register_channel("/lowstate", "cdr", sid)
+        for _, _, m in make_reader(f).iter_messages():
+            w.add_message(cid, m.log_time, m.data, m.publish_time)
+        w.finish()
+    with pytest.raises(LogImportError, match="ros2msg schemas"):
+        read_mcap(path, header=header("r1"))
