@@ -257,6 +257,10 @@ def read_unitree_hg(
     t_state, states = msgs[state]
     if len(states) < 2:
         raise LogImportError(f"{where}: {state} has {len(states)} message(s), need at least 2")
+    notes: list[str] = []
+    if command and not len(msgs[command][0]):
+        notes.append(f"{command} has no messages: read as absent")
+        command = None
     others = {command: msgs[command][0]} if command else {}
     keep, idx = _align(t_state, others, where)
     states = [states[i] for i in keep]
@@ -281,7 +285,6 @@ def read_unitree_hg(
     arrays["imu_gyro_radps"] = np.array([list(m.gyroscope) for m in imu], dtype=float)
     arrays["imu_acc_mps2"] = np.array([list(m.accelerometer) for m in imu], dtype=float)
     topics = {"state": state, "imu": f"{state} (imu_state)"}
-    notes: list[str] = []
     if command:
         cmds = [msgs[command][1][i] for i in idx[command]]
         topics["command"] = command
@@ -329,6 +332,10 @@ def read_joint_state(
     t_state, states = msgs[state]
     if len(states) < 2:
         raise LogImportError(f"{where}: {state} has {len(states)} message(s), need at least 2")
+    notes: list[str] = []
+    if imu_t and not len(msgs[imu_t][0]):
+        notes.append(f"{imu_t} has no messages: read as absent")
+        imu_t = None
     keep, idx = _align(t_state, {imu_t: msgs[imu_t][0]} if imu_t else {}, where)
     names = list(head.joint_names)
     n = len(keep)
@@ -351,7 +358,6 @@ def read_joint_state(
                     f"{len(have)} names; each field must have one value per name"
                 )
             out[row] = values[col]
-    notes: list[str] = []
     arrays = {"q_rad": q, "dq_radps": dq, "tau_est_nm": tau} | _no_command(q, dq, notes)
     kp, kd, detail = _config_gains(cfg, n)
     arrays |= {"kp_nm_per_rad": kp, "kd_nms_per_rad": kd}

@@ -228,11 +228,14 @@ def test_lowstate_lowcmd_bag(robot: str, typestore: Any, tmp_path: Path) -> None
     assert np.allclose(np.linalg.norm(log.imu_quat_wxyz, axis=1), 1.0, atol=1e-6)
 
 
-def test_lowstate_only_gains_from_config(typestore: Any, tmp_path: Path) -> None:
-    """A /lowstate-only R1 bag imports with the config's gains, and says so; with no command,
-    q_cmd is the measured q (noted)."""
+@pytest.mark.parametrize("empty_lowcmd", [False, True])
+def test_lowstate_only_gains_from_config(
+    empty_lowcmd: bool, typestore: Any, tmp_path: Path
+) -> None:
+    """A /lowstate-only R1 bag (or one whose /lowcmd channel has no messages) imports with the
+    config's gains, and says so; with no command, q_cmd is the measured q (noted)."""
     vals = motor_values(np.random.default_rng(2))
-    bag = write_unitree_bag(typestore, tmp_path / "bag", vals, command=False)
+    bag = write_unitree_bag(typestore, tmp_path / "bag", vals, command=empty_lowcmd, cmd_delay=N)
     res = read_mcap(bag, header=header("r1"))
     cfg = load_robot_cfg("r1")
     assert res.gains_source == "robot_config" and "command" not in res.topics
