@@ -339,7 +339,8 @@ def read_joint_state(
     keep, idx = _align(t_state, {imu_t: msgs[imu_t][0]} if imu_t else {}, where)
     names = list(head.joint_names)
     n = len(keep)
-    q, dq, tau = (np.zeros((n, len(names))) for _ in range(3))
+    q, dq, tau = (np.zeros((n, len(names))) for _ in range(3))  # (N, 24) each
+    empty: set[tuple[str, int]] = set()  # (field, row) left empty by the publisher
     for row, i in enumerate(keep):
         m = states[i]
         have = list(m.name)
@@ -352,12 +353,29 @@ def read_joint_state(
         col = [have.index(j) for j in names]
         for out, fld in ((q, "position"), (dq, "velocity"), (tau, "effort")):
             values = np.asarray(getattr(m, fld), dtype=float)
+            if len(values) == 0 and fld != "position":
+                empty.add((fld, row))
+                continue
             if len(values) != len(have):
                 raise LogImportError(
                     f"{where}: {state} message {i} has {len(values)} {fld} values for "
-                    f"{len(have)} names; each field must have one value per name"
+                    f"{len(have)} names; each field must have one value per name (or none, for "
+                    "velocity and effort)"
                 )
             out[row] = values[col]
+    t_s = (t_state[keep] - t_state[keep][0]) / 1e9
+    for fld in ("velocity", "effort"):
+        rows = sum(1 for f, _ in empty if f == fld)
+        if rows and rows < n:
+            raise LogImportError(
+                f"{where}: {state} leaves {fld} empty in {rows} of {n} messages; it must be "
+                "empty in all or in none"
+            )
+    if any(f == "velocity" for f, _ in empty):
+        dq = np.gradient(q, t_s, axis=0)
+        notes.append("JointState velocity empty: dq is the finite difference of q")
+    if any(f == "effort" for f, _ in empty):
+        notes.append("JointState effort empty: tau_est is 0 (not a measurement)")
     arrays = {"q_rad": q, "dq_radps": dq, "tau_est_nm": tau} | _no_command(q, dq, notes)
     kp, kd, detail = _config_gains(cfg, n)
     arrays |= {"kp_nm_per_rad": kp, "kd_nms_per_rad": kd}

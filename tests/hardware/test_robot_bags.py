@@ -141,9 +141,16 @@ def stamp(store: Any, t_ns: int) -> Any:
 
 
 def write_joint_state_bag(
-    store: Any, folder: Path, names: list[str], values: np.ndarray, *, imu: bool = True
+    store: Any,
+    folder: Path,
+    names: list[str],
+    values: np.ndarray,
+    *,
+    imu: bool = True,
+    empty: bool = False,
 ) -> Path:
-    """A ros2-bag folder with /joint_states (``values`` (N, 3, len(names))) and /imu."""
+    """A ros2-bag folder with /joint_states (``values`` (N, 3, len(names)); ``empty``: velocity
+    and effort left empty) and /imu."""
     ty = store.types
     with Writer(folder, version=8, storage_plugin=StoragePlugin.MCAP) as w:
         cj = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=store)
@@ -154,8 +161,8 @@ def write_joint_state_bag(
                 header=stamp(store, t),
                 name=names,
                 position=values[k, 0],
-                velocity=values[k, 1],
-                effort=values[k, 2],
+                velocity=np.zeros(0) if empty else values[k, 1],
+                effort=np.zeros(0) if empty else values[k, 2],
             )
             w.write(cj, t, store.serialize_cdr(js, "sensor_msgs/msg/JointState"))
             if ci is not None:
@@ -326,3 +333,20 @@ def test_undecodable_schema_is_refused(typestore: Any, tmp_path: Path) -> None:
         w.finish()
     with pytest.raises(LogImportError, match="ros2msg schemas"):
         read_mcap(path, header=header("r1"))
+
+
+def test_joint_state_without_velocity_and_effort(typestore: Any, tmp_path: Path) -> None:
+    """A JointState publisher that leaves velocity and effort empty (as many do) imports: dq by
+    finite differences of q, tau_est 0, both noted; no IMU topic is noted too."""
+    names = list(load_robot_cfg("r1").joint_names)
+    t = np.arange(N) * DT_NS / 1e9
+    values = np.zeros((N, 3, len(names)))
+    values[:, 0] = np.outer(np.sin(3.0 * t), np.linspace(0.1, 1.0, len(names)))
+    bag = write_joint_state_bag(typestore, tmp_path / "bag", names, values, imu=False, empty=True)
+    res = read_mcap(bag, header=header("r1"))
+    notes = " ".join(res.notes)
+    assert "dq is the finite difference" in notes and "tau_est is 0" in notes
+    assert "no IMU topic" in notes
+    assert np.array_equal(res.log.q_rad, values[:, 0])
+    assert np.allclose(res.log.dq_radps, np.gradient(values[:, 0], t, axis=0))
+    assert not res.log.tau_est_nm.any()
