@@ -192,8 +192,7 @@ def _align(
 def _config_gains(cfg: Any, n: int) -> tuple[np.ndarray, np.ndarray, str]:
     kp = np.array([j.kp for j in cfg.joints], dtype=float)
     kd = np.array([j.kd for j in cfg.joints], dtype=float)
-    cites = sorted({j.gain_source for j in cfg.joints})
-    detail = f"robot config {cfg.path.name} [joint] kp, kd (cited: {', '.join(cites)})"
+    detail = f"robot config {cfg.path.name} [joint] kp, kd: {cfg.pd_gain_source}"
     return np.tile(kp, (n, 1)), np.tile(kd, (n, 1)), detail
 
 
