@@ -22,6 +22,13 @@ Execution, one physics step per control cycle (the scene's 2 ms: 500 Hz):
 A position-controlled joint holding a gravity torque ``tau_g`` at rest settles where
 ``kp (q_cmd - q) = tau_g``: an offset ``tau_g / kp`` (give or take the joint's dry friction
 over kp), which is the hardware effect of Sec. V-F.
+
+With ``mismatch`` (:class:`~ambit_lab.hardware.mismatch.RobotMismatch`) the executed robot is
+not the planning model: its link masses, CoMs, joint friction, armature and torque constants
+are perturbed in the compiled scene, the PD and the log see encoders with per-joint offsets
+(encoder = true angle + offset), and each torque is applied ``delay_steps`` physics steps
+after the state it was computed from. The gravity feed-forward stays the nominal model's, as
+on hardware. The log's metadata records the mismatch and its draw. Default: no mismatch.
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ from ambit_lab.hardware.command_file import CommandFile
 from ambit_lab.hardware.exceptions import GateRefusedError, HardwareError
 from ambit_lab.hardware.gate import GateCfg, gate_command
 from ambit_lab.hardware.log_schema import EncoderLog, LogHeader
+from ambit_lab.hardware.mismatch import RobotMismatch
 from ambit_lab.model import Robot
 
 IMU_SITE = "imu"
@@ -59,6 +67,8 @@ class SupportedSimCfg:
         feedforward: add the model's waist and arm gravity torque to the command.
         feedforward_groups: joint groups that receive the gravity feed-forward.
         seed: seed of the noise generator.
+        mismatch: how the simulated robot differs from the planning model (None: it is the
+            planning model).
     """
 
     clearance_m: float = 0.10
@@ -72,6 +82,7 @@ class SupportedSimCfg:
     feedforward: bool = False
     feedforward_groups: tuple[str, ...] = ("waist", "left_arm", "right_arm")
     seed: int = 0
+    mismatch: RobotMismatch | None = None
 
 
 class SupportedRobot:
@@ -88,6 +99,9 @@ class SupportedRobot:
         self.qpos_support = robot.qpos_home.copy()
         self.qpos_support[2] += cfg.clearance_m
         spec = robot.spec.copy()
+        self.draw = None if cfg.mismatch is None else cfg.mismatch.draw(robot)
+        if self.draw is not None:
+            self.draw.apply(robot, spec)
         body = spec.body(self.pelvis_body)
         body.pos = self.qpos_support[:3]
         body.quat = self.qpos_support[3:7]
@@ -172,22 +186,28 @@ class SupportedRobot:
             tau_c = tau_c + self.gravity_torque_nm(q_c) * self.ff_mask
         kp, kd = cmd.kp_nm_per_rad, cmd.kd_nms_per_rad
 
-        data.qpos[:] = self.qpos_support
-        data.qpos[self._qpos_i] = q_c[0]
-        mujoco.mj_forward(model, data)
         n_j = len(kp)
+        draw = self.draw
+        q_off = np.zeros(n_j) if draw is None else draw.encoder_offset_rad  # encoder - true
+        delay = 0 if draw is None else draw.delay_steps
+        data.qpos[:] = self.qpos_support
+        data.qpos[self._qpos_i] = q_c[0] - q_off  # the encoders read the first command
+        mujoco.mj_forward(model, data)
         q_true = np.zeros((n, n_j))
         dq_true = np.zeros((n, n_j))
-        tau = np.zeros((n, n_j))
+        tau_pd = np.zeros((n, n_j))  # the PD's output at each cycle
+        tau = np.zeros((n, n_j))  # the torque applied (the driver's estimate, nominal constant)
         sens = np.zeros((n, model.nsensordata))
         for k in range(n):
             q_true[k] = data.qpos[self._qpos_i]
             dq_true[k] = data.qvel[self._dof_i]
-            u = kp * (q_c[k] - q_true[k]) + kd * (dq_c[k] - dq_true[k]) + tau_c[k]
-            tau[k] = np.clip(u, -self.tau_max_nm, self.tau_max_nm)
+            u = kp * (q_c[k] - q_true[k] - q_off) + kd * (dq_c[k] - dq_true[k]) + tau_c[k]
+            tau_pd[k] = np.clip(u, -self.tau_max_nm, self.tau_max_nm)
+            tau[k] = tau_pd[max(k - delay, 0)]  # applied now, computed at k - delay
             data.ctrl[self._act_i] = tau[k]
             mujoco.mj_step(model, data)  # computes the sensors at t_k, then integrates
             sens[k] = data.sensordata
+        q_true = q_true + q_off  # from here on: what the encoders read
 
         step = 2 * np.pi / 2**cfg.encoder_bits
         q_meas = np.round((q_true + rng.normal(0.0, cfg.q_noise_rad, q_true.shape)) / step) * step
@@ -200,7 +220,10 @@ class SupportedRobot:
             "sim": {**asdict(self.cfg), "rate_hz": 1.0 / self.dt_s},
             "support": f"pelvis welded to the world, {cfg.clearance_m} m above home",
             "feedforward": cfg.feedforward,
-            "pd": "on the true joint state, file gains, clipped to the torque limits",
+            "pd": "on the encoder state, file gains, clipped to the torque limits",
+            "mismatch": None
+            if draw is None
+            else {"cfg": cfg.mismatch.to_dict() if cfg.mismatch else None, "draw": draw.to_dict()},
         }
         header = LogHeader(
             robot=robot.name,
