@@ -15,8 +15,8 @@ LAYERS = [
     "codec",
     "learn",
     "planner",
-    "experiments",
     "hardware",
+    "experiments",
     "viz",
     "cli",
 ]

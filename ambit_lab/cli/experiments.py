@@ -16,19 +16,20 @@ app = typer.Typer(
 
 @app.command("run")
 def run_cmd(
-    experiment: Annotated[Literal["e1e2"], typer.Argument(help="Which experiment.")],
+    experiment: Annotated[Literal["e1e2", "e5"], typer.Argument(help="Which experiment.")],
+    out: Annotated[Path, typer.Option("--out", help="Output folder (created, or resumed).")],
     data: Annotated[
-        Path, typer.Option("--data", help="Oracle dataset the models were trained on.")
-    ],
+        Path | None,
+        typer.Option("--data", help="e1e2: oracle dataset the models were trained on."),
+    ] = None,
     ckpt_dir: Annotated[
-        list[Path],
+        list[Path] | None,
         typer.Option(
             "--ckpt-dir",
-            help="Folder with cvae.pt, flow.pt, fm.pt, regressor.pt, cvae_nopreview.pt "
+            help="e1e2: folder with cvae.pt, flow.pt, fm.pt, regressor.pt, cvae_nopreview.pt "
             "(missing ones are skipped); repeat it for models trained with other seeds.",
         ),
-    ],
-    out: Annotated[Path, typer.Option("--out", help="Output folder (created, or resumed).")],
+    ] = None,
     robot: Annotated[str, typer.Option("--robot", help="Robot; checkpoints must match.")] = "r1",
     scale: Annotated[
         Literal["tiny", "small", "paper"], typer.Option("--scale", help="Episodes, K, resamples.")
@@ -43,19 +44,34 @@ def run_cmd(
     episodes: Annotated[
         int | None, typer.Option("--episodes", help="Episodes per set at most (default: scale).")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Sampling and bootstrap seed.")] = 0,
+    seed: Annotated[
+        int, typer.Option("--seed", help="e1e2: sampling and bootstrap seed; e5: encoder noise.")
+    ] = 0,
+    mismatch_seed: Annotated[
+        int, typer.Option("--mismatch-seed", help="e5: seed of the mismatched simulated robot.")
+    ] = 0,
     workers: Annotated[int, typer.Option("--workers", help="Rollout processes.")] = 1,
 ) -> None:
-    """Run E1/E2 (precision, P(>=1 valid of K), coverage, MMD^2, with 95% bootstrap CIs) on the
-    checkpoints' held-out test split, and on the narrow shard when given; write
-    OUT/table_e1e2.json, OUT/table_e1e2.md and OUT/fig_e1.html. Re-running the same command
-    resumes: finished (model, episode) results are kept."""
+    """Run an experiment; re-running the same command resumes.
+
+    e1e2: precision, P(>=1 valid of K), coverage, MMD^2, with 95% bootstrap CIs, on the
+    checkpoints' held-out test split, and on the narrow shard when given; writes
+    OUT/table_e1e2.json, OUT/table_e1e2.md and OUT/fig_e1.html (needs --data, --ckpt-dir).
+
+    e5: hardware execution (Sec. V-F) on the SIMULATED supported robot, nominal and mismatched
+    (link masses and CoMs, friction, armature, encoder offsets, control delay); writes
+    OUT/table_e5.md, OUT/table_e5.csv, OUT/summary.json and figures (tiny: one file, small and
+    paper: five)."""
+    if experiment == "e5":
+        _run_e5(out, robot, scale, seed, mismatch_seed)
+        return
+    if data is None or not ckpt_dir:
+        fail("e1e2 needs --data and --ckpt-dir")
     from ambit_lab.experiments.e1e2 import TABLE_MD, E1E2Cfg, models_in_dir, run_e1e2
     from ambit_lab.experiments.exceptions import ExperimentError
     from ambit_lab.learn import LearnError
     from ambit_lab.oracle.dataset import DatasetError
 
-    del experiment  # one experiment so far
     models: list[tuple[str, str]] = []
     for folder in ckpt_dir:
         found, missing = models_in_dir(folder)
@@ -85,6 +101,26 @@ def run_cmd(
         f"{t['rollouts_this_run']} rollouts this run in {t['jobs_s']:.1f} s -> {out}/table_e1e2.*, "
         f"{out}/fig_e1.html"
     )
+
+
+def _run_e5(out: Path, robot: str, scale: str, seed: int, mismatch_seed: int) -> None:
+    from ambit_lab.experiments.e5 import TABLE_MD, E5Cfg, run_e5
+    from ambit_lab.experiments.exceptions import ExperimentError
+    from ambit_lab.hardware import HardwareError
+    from ambit_lab.hardware.mismatch import RobotMismatch
+    from ambit_lab.model import ModelError
+
+    try:
+        cfg = E5Cfg(
+            robot=robot, scale=scale, sim_seed=seed, mismatch=RobotMismatch(seed=mismatch_seed)
+        )
+        summary = run_e5(out, cfg)
+    except (ExperimentError, HardwareError, ModelError, OSError) as err:
+        fail(err)
+    md = (out / TABLE_MD).read_text()
+    console.print(md.split("## One row per log")[0].rstrip())
+    n = sum(c["executed"] for c in summary["candidates"])
+    console.print(f"{n} files executed, {summary['n_refused']} refused -> {out}/table_e5.*")
 
 
 @app.command("train-models")

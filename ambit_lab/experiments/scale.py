@@ -27,6 +27,9 @@ class Scale:
         n_bootstrap: bootstrap resamples of every CI.
         train_max_epochs: the training epoch cap of ``ambit exp train-models``.
         train_patience: its early-stopping patience.
+        e5_episodes: E5 (episode, strategies to execute) pairs (the paper: five strategies
+            over two commands).
+        e5_body_scales: E5 body-path scales of the extra hard-mode candidates.
     """
 
     name: ScaleName
@@ -35,6 +38,8 @@ class Scale:
     n_bootstrap: int
     train_max_epochs: int
     train_patience: int
+    e5_episodes: tuple[tuple[int, int], ...]
+    e5_body_scales: tuple[float, ...]
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -47,6 +52,8 @@ TINY = Scale(
     n_bootstrap=999,
     train_max_epochs=5,
     train_patience=5,
+    e5_episodes=((5, 1),),
+    e5_body_scales=(),
 )
 SMALL = Scale(
     name="small",
@@ -55,6 +62,8 @@ SMALL = Scale(
     n_bootstrap=4999,
     train_max_epochs=300,
     train_patience=30,
+    e5_episodes=((10, 3), (5, 2)),
+    e5_body_scales=(0.6, 1.2, 0.8),
 )
 PAPER = Scale(
     name="paper",
@@ -63,6 +72,8 @@ PAPER = Scale(
     n_bootstrap=9999,
     train_max_epochs=300,
     train_patience=30,
+    e5_episodes=((10, 3), (5, 2)),
+    e5_body_scales=(0.6, 1.2, 0.8),
 )
 SCALES: dict[str, Scale] = {s.name: s for s in (TINY, SMALL, PAPER)}
 
