@@ -118,7 +118,7 @@ def _run_e5(out: Path, robot: str, scale: str, seed: int, mismatch_seed: int) ->
     except (ExperimentError, HardwareError, ModelError, OSError) as err:
         fail(err)
     md = (out / TABLE_MD).read_text()
-    console.print(md.split("## One row per log")[0].rstrip())
+    console.print(md.split("## One row per log")[0].rstrip(), markup=False, soft_wrap=True)
     n = sum(c["executed"] for c in summary["candidates"])
     console.print(f"{n} files executed, {summary['n_refused']} refused -> {out}/table_e5.*")
 

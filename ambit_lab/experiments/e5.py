@@ -299,7 +299,7 @@ def _variant_summary(
 
 def _rng(r: list[float], fmt: str = "{:.1f}") -> str:
     lo, hi = (fmt.format(v) for v in r)
-    return lo if lo == hi else f"{lo}-{hi}"
+    return lo if lo == hi else f"{lo} to {hi}" if "+" in fmt else f"{lo}-{hi}"
 
 
 def comparison_markdown(summary: dict[str, Any]) -> str:
@@ -316,7 +316,7 @@ def comparison_markdown(summary: dict[str, Any]) -> str:
     add(
         "pelvis: measured vs commanded",
         "8-17% undershoot",
-        lambda s: _rng([100 * x for x in s["pelvis_undershoot_range"]], "{:+.0f}") + "% (+: under)",
+        lambda s: _rng([100 * x for x in s["pelvis_undershoot_range"]], "{:+.0f}") + "% undershoot",
     )
     add(
         "gravity offset tau/kp: pred vs obs [mrad]",
