@@ -28,6 +28,7 @@ from pathlib import Path
 
 import ambit_lab
 from ambit_lab.hardware import (
+    RobotMismatch,
     SupportedSimCfg,
     analyze,
     feedforward_effect,
@@ -96,6 +97,29 @@ gravity_offset_figure(pd_runs[0], robot.index.groups)
 
 # %%
 feedforward_figure([feedforward_effect(a, b) for a, b in zip(pd_runs, ff_runs, strict=True)])
+
+# %% [markdown]
+# ## A robot that is not the model
+# The same file on a simulated robot whose link masses and CoMs, joint friction and armature,
+# encoder offsets, control delay and torque constants differ from the planning model
+# (`RobotMismatch`; ranges and reasons in `ambit_lab.hardware.mismatch`). The feed-forward is
+# still the nominal model's, as on hardware, so it removes less of the arm error (E5 runs this
+# for every file: `ambit exp run e5`).
+
+# %%
+mismatch = RobotMismatch(seed=0)
+ff_ratio = {}
+for name, mm in (("nominal", None), ("mismatch", mismatch)):
+    pair = [
+        analyze(
+            robot,
+            simulate_supported(robot, cmds[0], SupportedSimCfg(feedforward=ff, mismatch=mm)),
+            cmds[0],
+        )
+        for ff in (False, True)
+    ]
+    ff_ratio[name] = round(feedforward_effect(*pair)["median_ratio"], 3)
+ff_ratio
 
 # %% [markdown]
 # ## The rerun view of the log against the plan

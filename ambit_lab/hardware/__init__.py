@@ -40,6 +40,7 @@ from ambit_lab.hardware.gate import (
 from ambit_lab.hardware.importers import import_csv, import_mcap, write_csv, write_mcap
 from ambit_lab.hardware.inverse_dynamics import ContactCfg, PlannedTorques, planned_joint_torques
 from ambit_lab.hardware.log_schema import EncoderLog, LogHeader, column_names, read_log, write_log
+from ambit_lab.hardware.mismatch import MismatchDraw, RobotMismatch
 from ambit_lab.hardware.supported_sim import SupportedRobot, SupportedSimCfg, simulate_supported
 
 __all__ = [
@@ -60,8 +61,10 @@ __all__ = [
     "LogHeader",
     "LogImportError",
     "LogSchemaError",
+    "MismatchDraw",
     "PlannedTorques",
     "RampCfg",
+    "RobotMismatch",
     "SealError",
     "SealReport",
     "SupportedRobot",
