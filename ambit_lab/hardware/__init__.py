@@ -41,6 +41,7 @@ from ambit_lab.hardware.importers import import_csv, import_mcap, read_mcap, wri
 from ambit_lab.hardware.inverse_dynamics import ContactCfg, PlannedTorques, planned_joint_torques
 from ambit_lab.hardware.log_schema import EncoderLog, LogHeader, column_names, read_log, write_log
 from ambit_lab.hardware.mcap_layouts import McapImport
+from ambit_lab.hardware.mismatch import MismatchDraw, RobotMismatch
 from ambit_lab.hardware.supported_sim import SupportedRobot, SupportedSimCfg, simulate_supported
 
 __all__ = [
@@ -62,8 +63,10 @@ __all__ = [
     "LogImportError",
     "LogSchemaError",
     "McapImport",
+    "MismatchDraw",
     "PlannedTorques",
     "RampCfg",
+    "RobotMismatch",
     "SealError",
     "SealReport",
     "SupportedRobot",
