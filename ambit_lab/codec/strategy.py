@@ -10,8 +10,7 @@ spline each) is a separate, optional step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
-from functools import lru_cache
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -27,46 +26,6 @@ if TYPE_CHECKING:
 # ambit_lab.control.strategy (and scipy.interpolate behind it, ~0.4 s) is imported only where
 # Strategy objects are built, so that `ambit sample --json` starts fast.
 STRATEGY_COORDS = 8  # pelvis position 3 + rotation vector 3 + waist 2 (= control's N_COORDS)
-#: The fields of :class:`Strategy` the batched constructor fills (it falls back to the regular
-#: constructor if Strategy ever gains or loses one).
-_STRATEGY_FIELDS = {
-    "t_s",
-    "z_dev",
-    "p_world_pelvis_home_m",
-    "R_world_pelvis_home",
-    "waist_home_rad",
-}
-
-
-@lru_cache(maxsize=64)
-def _natural_spline_operator(n: int) -> np.ndarray:
-    """S (n, n): the second derivatives of the natural cubic spline through n samples y on a
-    grid of unit spacing are ``S @ y`` (zero at both ends; divide by h^2 for spacing h)."""
-    S = np.zeros((n, n))
-    if n > 2:
-        A = 4.0 * np.eye(n - 2) + np.eye(n - 2, k=1) + np.eye(n - 2, k=-1)
-        D = np.zeros((n - 2, n))
-        idx = np.arange(n - 2)
-        D[idx, idx], D[idx, idx + 1], D[idx, idx + 2] = 6.0, -12.0, 6.0
-        S[1:-1] = np.linalg.solve(A, D)
-    S.setflags(write=False)
-    return S
-
-
-def natural_spline_coefficients(t_s: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """Piecewise-polynomial coefficients (K, 4, N-1, D), highest power first (scipy's PPoly
-    layout), of the natural cubic splines through K trajectories z (K, N, D) on the uniform
-    grid t_s (N,): what ``CubicSpline(t_s, z[k], axis=0, bc_type="natural")`` fits, for the
-    whole batch in two matrix products."""
-    h = float(t_s[1] - t_s[0])
-    M = np.einsum("mn,knd->kmd", _natural_spline_operator(len(t_s)), z) / h**2  # y''
-    dz = np.diff(z, axis=1)
-    c = np.empty((len(z), 4, len(t_s) - 1, z.shape[2]))
-    c[:, 0] = (M[:, 1:] - M[:, :-1]) / (6.0 * h)
-    c[:, 1] = 0.5 * M[:, :-1]
-    c[:, 2] = dz / h - h * (2.0 * M[:, :-1] + M[:, 1:]) / 6.0
-    c[:, 3] = z[:, :-1]
-    return c
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -111,8 +70,6 @@ class StrategyCodec:
         The input is checked as the regular constructor checks it (shapes, finite values,
         increasing times); a non-uniform grid goes through the regular constructor.
         """
-        from scipy.interpolate import CubicSpline
-
         from ambit_lab.control.strategy import Strategy
 
         z = np.asarray(z_dev, dtype=float)
@@ -121,22 +78,9 @@ class StrategyCodec:
             raise CodecInputError("z_dev", f"expected (K, {len(t)}, 8), got {z.shape}")
         if not np.all(np.isfinite(z)):
             raise CodecInputError("z_dev", "non-finite entries")
-        home_args = (home.p_world_pelvis_home_m, home.R_world_pelvis_home, home.waist_home_rad)
-        dt = np.diff(t)
-        uniform = bool(np.all(dt > 0) and np.allclose(dt, dt[0], rtol=0.0, atol=1e-9))
-        if not uniform or {f.name for f in fields(Strategy)} != _STRATEGY_FIELDS:
-            return [Strategy(t, zk, *home_args) for zk in z]
-        coeffs = natural_spline_coefficients(t, z)
-        names = ("t_s", "z_dev", "p_world_pelvis_home_m", "R_world_pelvis_home", "waist_home_rad")
-        out = []
-        for zk, ck in zip(z, coeffs, strict=True):
-            s = object.__new__(Strategy)
-            for name, value in zip(names, (t, zk, *home_args), strict=True):
-                object.__setattr__(s, name, value)
-            spline = CubicSpline.construct_fast(ck, t, extrapolate=True, axis=0)
-            object.__setattr__(s, "_spline", spline)
-            out.append(s)
-        return out
+        return Strategy.batch(
+            t, z, home.p_world_pelvis_home_m, home.R_world_pelvis_home, home.waist_home_rad
+        )
 
     def to_dicts(self, z_dev: np.ndarray, t_s: np.ndarray, home: HomeFrame) -> list[dict[str, Any]]:
         """JSON-ready dicts of K windows z_dev (K, N, 8) at times t_s (N,), exactly

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import NamedTuple
 
@@ -21,6 +22,7 @@ from scipy.interpolate import CubicSpline
 from ambit_lab.tasks.so3 import exp_so3
 
 STRATEGY_DT_S = 0.05  # sample period of a strategy [s]
+_FIELDS = ("t_s", "z_dev", "p_world_pelvis_home_m", "R_world_pelvis_home", "waist_home_rad")
 N_COORDS = 8  # pelvis position 3 + rotation vector 3 + waist 2
 
 
@@ -43,6 +45,37 @@ def left_jacobian_so3(r: np.ndarray) -> np.ndarray:
     a = (1.0 - np.cos(theta)) / theta**2
     b = (theta - np.sin(theta)) / theta**3
     return np.eye(3) + a * K + b * (K @ K)
+
+
+@lru_cache(maxsize=64)
+def _natural_spline_operator(n: int) -> np.ndarray:
+    """S (n, n): the second derivatives of the natural cubic spline through n samples y on a
+    grid of unit spacing are ``S @ y`` (zero at both ends; divide by h^2 for spacing h)."""
+    S = np.zeros((n, n))
+    if n > 2:
+        A = 4.0 * np.eye(n - 2) + np.eye(n - 2, k=1) + np.eye(n - 2, k=-1)
+        D = np.zeros((n - 2, n))
+        idx = np.arange(n - 2)
+        D[idx, idx], D[idx, idx + 1], D[idx, idx + 2] = 6.0, -12.0, 6.0
+        S[1:-1] = np.linalg.solve(A, D)
+    S.setflags(write=False)
+    return S
+
+
+def natural_spline_coefficients(t_s: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Piecewise-polynomial coefficients (K, 4, N-1, D), highest power first (scipy's PPoly
+    layout), of the natural cubic splines through K trajectories z (K, N, D) on the uniform
+    grid t_s (N,): what ``CubicSpline(t_s, z[k], axis=0, bc_type="natural")`` fits, for the
+    whole batch in two matrix products."""
+    h = float(t_s[1] - t_s[0])
+    M = np.einsum("mn,knd->kmd", _natural_spline_operator(len(t_s)), z) / h**2  # y''
+    dz = np.diff(z, axis=1)
+    c = np.empty((len(z), 4, len(t_s) - 1, z.shape[2]))
+    c[:, 0] = (M[:, 1:] - M[:, :-1]) / (6.0 * h)
+    c[:, 1] = 0.5 * M[:, :-1]
+    c[:, 2] = dz / h - h * (2.0 * M[:, :-1] + M[:, 1:]) / 6.0
+    c[:, 3] = z[:, :-1]
+    return c
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +134,37 @@ class Strategy:
         omega = np.array([left_jacobian_so3(z[i, 3:6]) @ zd[i, 3:6] for i in range(n)])
         twist = np.concatenate([zd[:, :3], omega], axis=1)
         return BodyRef(T, twist, self.waist_home_rad + z[:, 6:8], zd[:, 6:8])
+
+    @classmethod
+    def batch(
+        cls,
+        t_s: ArrayLike,
+        z_dev: np.ndarray,
+        p_world_pelvis_home_m: np.ndarray,
+        R_world_pelvis_home: np.ndarray,
+        waist_home_rad: np.ndarray,
+    ) -> list[Strategy]:
+        """K strategies z_dev (K, N, 8) on one time grid t_s (N,), their splines fitted
+        together (:func:`natural_spline_coefficients`: the constructor's interpolants, to
+        rounding, several times faster); a non-uniform grid goes through the constructor."""
+        t = np.asarray(t_s, dtype=float)
+        z = np.asarray(z_dev, dtype=float)
+        if z.ndim != 3 or z.shape[1:] != (len(t), N_COORDS) or len(t) < 2:
+            raise ValueError(f"Strategy.batch: z_dev (K, {len(t)}, 8); got {z.shape}")
+        home = (p_world_pelvis_home_m, R_world_pelvis_home, waist_home_rad)
+        dt = np.diff(t)
+        if not (np.all(dt > 0) and np.allclose(dt, dt[0], rtol=0.0, atol=1e-9)):
+            return [cls(t, zk, *home) for zk in z]
+        if not np.all(np.isfinite(z)):
+            raise ValueError("Strategy.batch: z_dev has non-finite entries")
+        out = []
+        for zk, ck in zip(z, natural_spline_coefficients(t, z), strict=True):
+            s = object.__new__(cls)  # the checks above are the constructor's
+            for name, value in zip(_FIELDS, (t, zk, *home), strict=True):
+                object.__setattr__(s, name, value)
+            object.__setattr__(s, "_spline", CubicSpline.construct_fast(ck, t, axis=0))
+            out.append(s)
+        return out
 
     @classmethod
     def from_body_trajectory(

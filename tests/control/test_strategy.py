@@ -105,3 +105,25 @@ def test_recruitment_onset_and_margin() -> None:
     assert recruitment_onset_s(t, T2, np.zeros((len(t), 2))) == pytest.approx(0.34)
     assert anticipation_margin_s(0.7, 0.4) == pytest.approx(0.3)
     assert math.isnan(anticipation_margin_s(math.inf, 0.4))
+
+
+def test_batch_equals_the_constructor() -> None:
+    """Strategy.batch fits K splines together and gives the constructor's strategies (their
+    samples and rates at off-grid times, to rounding); its field list is the dataclass's."""
+    from dataclasses import fields
+
+    from ambit_lab.control import strategy as strategy_module
+
+    assert tuple(f.name for f in fields(Strategy)) == strategy_module._FIELDS
+    rng = np.random.default_rng(3)
+    t = 0.5 + 0.05 * np.arange(40)
+    z = rng.normal(scale=0.02, size=(4, len(t), 8)).cumsum(axis=1)
+    home = (np.array([0.0, 0.0, 0.67]), np.eye(3), np.zeros(2))
+    batch = Strategy.batch(t, z, *home)
+    ts = np.linspace(0.4, 2.6, 97)
+    for zk, s in zip(z, batch, strict=True):
+        ref = Strategy(t, zk, *home)
+        for a, b in zip(s.coords(ts), ref.coords(ts), strict=True):
+            np.testing.assert_allclose(a, b, atol=1e-12)
+    with pytest.raises(ValueError, match="z_dev"):
+        Strategy.batch(t, z[:, :, :7], *home)
