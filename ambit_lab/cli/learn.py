@@ -15,7 +15,7 @@ from ambit_lab.cli.common import JsonFlag, console, err_console, fail, print_jso
 from ambit_lab.provenance import REPO
 
 #: The small R1 CVAE shipped in the repository (trained on data/r1_demo; see its README).
-DEFAULT_CHECKPOINT = REPO / "data" / "models" / "r1_cvae_demo.pt"
+DEFAULT_CHECKPOINT = REPO / "data" / "models" / "r1_cvae.pt"
 
 
 def train_cmd(
