@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, cast
 
 import typer
 from rich.table import Table
@@ -128,6 +128,7 @@ def rollout_cmd(
         )
         _finish(summary, rec, rob, task, record, rrd, as_json)
         return
+    from ambit_lab.control.config import Mode
     from ambit_lab.control.model_changes import WristPayload
     from ambit_lab.control.rollout import rollout
     from ambit_lab.control.strategy import Strategy
@@ -142,7 +143,9 @@ def rollout_cmd(
         plan = Strategy.load(strategy) if strategy is not None else None
         changes = (WristPayload(mass_kg=payload_kg),) if payload_kg else ()
         t_sat, _ = frozen_body_t_sat_s(rob, task)
-        rec = rollout(rob, task, mode, strategy=plan, executor=executor, changes=changes)
+        rec = rollout(
+            rob, task, cast(Mode, mode), strategy=plan, executor=executor, changes=changes
+        )
     except (TaskError, ModelError, ValueError, OSError) as err:
         fail(err)
     summary = {"task_file": str(task_file), **rollout_summary(rec, rob, t_sat)}

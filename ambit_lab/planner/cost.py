@@ -156,16 +156,16 @@ class CostModel:
             self._shoulder[h] = model.jointPlacements[root].translation
         self.reach_m = arm_reach_m(robot)
         # the linear CoM model
-        h = self.cfg.fd_step
+        fd = self.cfg.fd_step
         data = model.createData()
         self.com_home_xy = pin.centerOfMass(model, data, q0)[:2].copy()
         self.J_com = np.zeros((2, N_COORDS))
         for i in range(N_COORDS):
             dz = np.zeros(N_COORDS)
-            dz[i] = h
+            dz[i] = fd
             cp = pin.centerOfMass(model, data, body_configuration(robot, dz))[:2]
             cm = pin.centerOfMass(model, data, body_configuration(robot, -dz))[:2]
-            self.J_com[:, i] = (cp - cm) / (2.0 * h)
+            self.J_com[:, i] = (cp - cm) / (2.0 * fd)
         self.A_hull, self.b_hull = halfplanes(robot.support_polygon(q0))
 
     def __repr__(self) -> str:

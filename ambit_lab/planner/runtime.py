@@ -273,7 +273,7 @@ class Runtime:
         incumbent: Strategy | None = None
         events: list[ReplanEvent] = []
         pending: tuple[int, int] | None = None  # (effect step, event index)
-        next_replan = 0
+        next_replan: int | None = 0
         period = None if cfg.replan_s is None else max(1, round(cfg.replan_s / dt))
         T = task.duration_s
         shifts = sorted(shifts, key=lambda s: s[0])

@@ -115,7 +115,7 @@ def commit(
         if not v.passed:
             continue
         assert incumbent is not None or not inc_ok
-        if not inc_ok or costs[i] < (1.0 - switch_margin) * costs[incumbent]:  # type: ignore[index]
+        if not inc_ok or costs[i] < (1.0 - switch_margin) * costs[incumbent]:
             return Commit(index=i, switched=True, verdicts=tuple(verdicts))
         best = i
     if best is not None:  # the incumbent, verified after it, failed

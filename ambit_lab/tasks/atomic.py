@@ -67,6 +67,7 @@ def atomic_savez(
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as fh:  # a file object: savez would append ".npz" to a path
-            np.savez_compressed(fh, meta_json=np.array(json.dumps(meta)), **arrays)
+            payload: dict[str, Any] = {"meta_json": np.array(json.dumps(meta)), **arrays}
+            np.savez_compressed(fh, **payload)
 
     atomic_write(path, write)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ambit_lab.control.model_changes import ModelChange
 from ambit_lab.control.record import RolloutRecord
-from ambit_lab.control.simulation import RolloutCfg, Simulation
+from ambit_lab.control.simulation import Executor, RolloutCfg, Simulation
 from ambit_lab.model import Robot
 from ambit_lab.planner.bounds import bound_rows
 from ambit_lab.planner.constraints import ConstraintSet
@@ -21,7 +21,7 @@ def b1_simulation(
     *,
     cfg: RolloutCfg | None = None,
     changes: tuple[ModelChange, ...] = (),
-    executor: str = "torque",
+    executor: Executor = "torque",
 ) -> Simulation:
     """A b1 simulation with the constraints' QP bounds (those that have them; the reference
     side of a keep-out box is the home pelvis position)."""
@@ -34,7 +34,7 @@ def b1_simulation(
         executor=executor,
         cfg=cfg,
         changes=changes,
-        extra_rows=rows,  # type: ignore[arg-type]
+        extra_rows=rows,
     )
 
 
