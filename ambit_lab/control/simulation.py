@@ -48,6 +48,7 @@ from ambit_lab.control.tolerance import Tolerance
 from ambit_lab.control.torque_qp import TorqueQP, TorqueQpCfg
 from ambit_lab.control.wbik import BodyState, ExtraRows, WholeBodyIK
 from ambit_lab.model import Robot
+from ambit_lab.model.indexing import v_pin_from_qvel
 from ambit_lab.model.support import halfplanes
 from ambit_lab.tasks import Task
 
@@ -452,12 +453,8 @@ class Simulation:
         robot, k, rec = self.robot, self.k, self.rec
         model, pdata = robot.pin_model, self.pin_data
         if self.data is not None:
-            qpos, qvel, idx = self.data.qpos, self.data.qvel, robot.index
-            q[:3] = qpos[:3]
-            q[3:7] = qpos[[4, 5, 6, 3]]  # (w, x, y, z) -> (x, y, z, w)
-            q[idx.pin_q] = qpos[idx.mj_qpos]
-            v[3:6] = qvel[3:6]
-            v[idx.pin_v] = qvel[idx.mj_dof]
+            q[:] = robot.q_from_qpos(self.data.qpos)
+            v[:] = v_pin_from_qvel(robot.index, self.data.qpos, self.data.qvel)
         else:
             q[:], v[:] = self.q_ref, self.v_ref
         com = pin.centerOfMass(model, pdata, q, False)  # runs forward kinematics
@@ -472,11 +469,7 @@ class Simulation:
         for i, fid in enumerate(self._foot_ids):
             d = pdata.oMf[fid].translation - self._feet0[i]
             rec["foot_disp_m"][k, i] = math.sqrt(float(d @ d))
-        R_pelvis = pdata.oMi[1].rotation
-        if self.data is not None:
-            # MuJoCo's free-joint linear velocity is in world axes, pinocchio's in the pelvis's
-            v[:3] = R_pelvis.T @ self.data.qvel[:3]
-        R_err = R_pelvis.T @ pin.Quaternion(self.q_ref[3:7]).toRotationMatrix()
+        R_err = pdata.oMi[1].rotation.T @ pin.Quaternion(self.q_ref[3:7]).toRotationMatrix()
         rec["p_world_com_m"][k] = com
         margin = float((self._b_hull - self._A_hull @ com[:2]).min())
         return 0.5 * (float(np.trace(R_err)) - 1.0), margin
