@@ -22,12 +22,12 @@ import json
 import tempfile
 from pathlib import Path
 
+from ambit_lab.experiments.e0_figures import counts_figure, validity_curves_figure
+from ambit_lab.experiments.e0_stats import e0_stats
 from ambit_lab.oracle.candidates import CandidateCfg
 from ambit_lab.oracle.dataset import load_dataset
 from ambit_lab.oracle.episode import OracleCfg
-from ambit_lab.oracle.figures import counts_figure, validity_curves_figure
 from ambit_lab.oracle.runner import run_oracle
-from ambit_lab.oracle.stats import e0_stats
 from ambit_lab.provenance import RESULTS
 from ambit_lab.tasks import TaskSuiteCfg, make_shard
 

@@ -16,7 +16,9 @@ app = typer.Typer(
 
 @app.command("run")
 def run_cmd(
-    experiment: Annotated[Literal["e1e2", "e5"], typer.Argument(help="Which experiment.")],
+    experiment: Annotated[
+        Literal["e0", "e1e2", "e4", "e3", "e5"], typer.Argument(help="Which experiment.")
+    ],
     out: Annotated[Path, typer.Option("--out", help="Output folder (created, or resumed).")],
     data: Annotated[
         Path | None,
@@ -27,7 +29,8 @@ def run_cmd(
         typer.Option(
             "--ckpt-dir",
             help="e1e2: folder with cvae.pt, flow.pt, fm.pt, regressor.pt, cvae_nopreview.pt "
-            "(missing ones are skipped); repeat it for models trained with other seeds.",
+            "(missing ones are skipped); repeat it for models trained with other seeds. "
+            "e4/e3: one folder (with b3.pt for B3); default: the shipped data/models/<robot>_*.pt.",
         ),
     ] = None,
     robot: Annotated[str, typer.Option("--robot", help="Robot; checkpoints must match.")] = "r1",
@@ -51,6 +54,23 @@ def run_cmd(
         int, typer.Option("--mismatch-seed", help="e5: seed of the mismatched simulated robot.")
     ] = 0,
     workers: Annotated[int, typer.Option("--workers", help="Rollout processes.")] = 1,
+    executor: Annotated[
+        Literal["local", "ray"],
+        typer.Option("--executor", help="e4/e3: local process pool or a Ray cluster."),
+    ] = "local",
+    seeds: Annotated[
+        int | None, typer.Option("--seeds", help="e4/e3: seeds per episode (default: scale).")
+    ] = None,
+    rows: Annotated[
+        str | None,
+        typer.Option("--rows", help="e4/e3: comma-separated row names (default: every row)."),
+    ] = None,
+    heldout: Annotated[
+        Path | None,
+        typer.Option(
+            "--heldout", help="e4/e3: held-out file (default: data/heldout/<robot>_main.json)."
+        ),
+    ] = None,
 ) -> None:
     """Run an experiment; re-running the same command resumes.
 
@@ -61,9 +81,38 @@ def run_cmd(
     e5: hardware execution (Sec. V-F) on the SIMULATED supported robot, nominal and mismatched
     (link masses and CoMs, friction, armature, encoder offsets, control delay); writes
     OUT/table_e5.md, OUT/table_e5.csv, OUT/summary.json and figures (tiny: one file, small and
-    paper: five)."""
+    paper: five).
+
+    e0: the valid strategy set (Sec. V-A): the main shard (OUT/shard), the oracle on the
+    scale's episodes (OUT/oracle, or --data), E0's figures beside the paper's (OUT/table_e0.md,
+    OUT/e0_<robot>_main.json, two figures).
+
+    e4 / e3: the closed loop (Table IV / Table V) on held-out solvable episodes: every row,
+    success at mild and strict with CIs, paired counts against B1, failure breakdown, per
+    family and per tercile; writes OUT/table_<exp>.json, OUT/table_<exp>.md, OUT/fig_<exp>.html
+    and one file per episode-run under OUT/runs/."""
     if experiment == "e5":
         _run_e5(out, robot, scale, seed, mismatch_seed)
+        return
+    if experiment == "e0":
+        _run_e0(out, robot, scale, data, episodes, workers, executor)
+        return
+    if experiment in ("e4", "e3"):
+        from ambit_lab.experiments.closed_loop_run import ClosedLoopCfg
+
+        cl = ClosedLoopCfg(
+            robot=robot,
+            scale=scale,
+            heldout=None if heldout is None else str(heldout),
+            ckpt_dir=None if not ckpt_dir else str(ckpt_dir[0]),
+            episodes=episodes,
+            seeds=seeds,
+            rows=None if rows is None else tuple(x.strip() for x in rows.split(",") if x.strip()),
+            executor=executor,
+            workers=workers,
+            seed=seed,
+        )
+        _run_closed_loop(experiment, out, cl)
         return
     if data is None or not ckpt_dir:
         fail("e1e2 needs --data and --ckpt-dir")
@@ -103,6 +152,56 @@ def run_cmd(
     )
 
 
+def _run_e0(
+    out: Path,
+    robot: str,
+    scale: str,
+    data: Path | None,
+    episodes: int | None,
+    workers: int,
+    executor: str,
+) -> None:
+    from ambit_lab.experiments import e0
+    from ambit_lab.model import ModelError
+    from ambit_lab.oracle.dataset import DatasetError
+    from ambit_lab.oracle.exceptions import OracleError
+    from ambit_lab.tasks import TaskError
+
+    try:
+        e0.run(
+            out,
+            robot=robot,
+            scale=scale,
+            data=data,
+            episodes=episodes,
+            workers=workers,
+            executor=executor,
+        )  # type: ignore[arg-type]
+    except (DatasetError, OracleError, ModelError, TaskError, OSError) as err:
+        fail(err)
+    console.print((out / e0.TABLE_MD).read_text(), markup=False, soft_wrap=True)
+
+
+def _run_closed_loop(experiment: str, out: Path, cfg: object) -> None:
+    from ambit_lab.experiments import e3, e4
+    from ambit_lab.experiments.exceptions import ExperimentError
+    from ambit_lab.learn import LearnError
+    from ambit_lab.planner import PlannerError
+
+    mod = e4 if experiment == "e4" else e3
+    try:
+        result = mod.run(out, cfg)
+    except (ExperimentError, LearnError, PlannerError, OSError) as err:
+        fail(err)
+    md = (out / mod.TABLE_MD).read_text()
+    console.print(md.split("## Paired")[0].rstrip(), markup=False, soft_wrap=True)
+    t = result["timing"]
+    console.print(
+        f"{t['runs_this_session']} episode-runs this session in {t['runs_s']:.1f} s -> "
+        f"{out}/{mod.TABLE_MD}, {out}/{mod.FIGURE}"
+    )
+
+
 def _run_e5(out: Path, robot: str, scale: str, seed: int, mismatch_seed: int) -> None:
     from ambit_lab.experiments.e5 import TABLE_MD, E5Cfg, run_e5
     from ambit_lab.experiments.exceptions import ExperimentError
@@ -121,6 +220,32 @@ def _run_e5(out: Path, robot: str, scale: str, seed: int, mismatch_seed: int) ->
     console.print(md.split("## One row per log")[0].rstrip(), markup=False, soft_wrap=True)
     n = sum(c["executed"] for c in summary["candidates"])
     console.print(f"{n} files executed, {summary['n_refused']} refused -> {out}/table_e5.*")
+
+
+@app.command("heldout")
+def heldout_cmd(
+    data: Annotated[Path, typer.Option("--data", help="The oracle dataset the model saw.")],
+    ckpt: Annotated[Path, typer.Option("--ckpt", help="A checkpoint: its test split.")],
+    out: Annotated[Path, typer.Option("--out", help="The held-out file (.json).")],
+    n_tuning: Annotated[
+        int, typer.Option("--n-tuning", help="Solvable validation episodes for tuning.")
+    ] = 24,
+) -> None:
+    """Write the held-out episodes of E4/E3 (the checkpoint's solvable test episodes, with
+    their tasks, and a tuning set from its validation split) as one small file."""
+    from ambit_lab.experiments.exceptions import ExperimentError
+    from ambit_lab.experiments.heldout import make_heldout, write_heldout
+    from ambit_lab.learn import LearnError
+    from ambit_lab.oracle.dataset import DatasetError
+
+    try:
+        content = make_heldout(data, ckpt, n_tuning=n_tuning)
+    except (ExperimentError, LearnError, DatasetError, OSError) as err:
+        fail(err)
+    write_heldout(out, content)
+    console.print(
+        f"{len(content['test'])} test and {len(content['tuning'])} tuning episodes -> {out}"
+    )
 
 
 @app.command("train-models")

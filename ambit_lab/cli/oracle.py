@@ -100,8 +100,8 @@ def stats(
     share, silhouette at k=2, TwoNN dimension, validity against planned pelvis speed and
     anticipation margin."""
 
+    from ambit_lab.experiments.e0_stats import e0_stats
     from ambit_lab.oracle.dataset import DatasetError, load_dataset
-    from ambit_lab.oracle.stats import e0_stats
     from ambit_lab.provenance import write_json_with_provenance
 
     try:
@@ -116,7 +116,7 @@ def stats(
     if out is not None:
         write_json_with_provenance(out, summary)
     if figures is not None:
-        from ambit_lab.oracle.figures import counts_figure, validity_curves_figure
+        from ambit_lab.experiments.e0_figures import counts_figure, validity_curves_figure
 
         figures.mkdir(parents=True, exist_ok=True)
         validity_curves_figure(summary).write_html(

@@ -31,11 +31,9 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
-import multiprocessing as mp
 import os
 import time
-from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -64,6 +62,7 @@ from ambit_lab.oracle.dedup import DEDUP_THRESHOLD
 from ambit_lab.oracle.descriptors import N_DESCRIPTORS, descriptor
 from ambit_lab.oracle.episode import CRITERIA, EpisodeResult
 from ambit_lab.oracle.exceptions import OracleInputError
+from ambit_lab.parallel import stream
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import task_from_dict
 from ambit_lab.tasks.atomic import atomic_savez
@@ -360,17 +359,6 @@ def evaluate_episode(job: Job) -> EpisodeEval:
 
 def _work(job: Job) -> tuple[Job, EpisodeEval]:
     return job, evaluate_episode(job)
-
-
-def _stream(jobs: list[Job], workers: int) -> Iterator[tuple[Job, EpisodeEval]]:
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            yield _work(job)
-        return
-    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
-        futures = [pool.submit(_work, job) for job in jobs]
-        for fut in as_completed(futures):
-            yield fut.result()
 
 
 def _solvable(result: EpisodeResult, tolerance: str) -> bool:
@@ -752,7 +740,7 @@ def run_e1e2(
     t_jobs = time.perf_counter()
     with Progress(*columns, console=console, disable=not progress) as bar:
         task_id = bar.add_task("e1e2", total=len(todo), rate="-")
-        for job, ev in _stream(todo, cfg.workers):
+        for job, ev in stream(_work, [(j,) for j in todo], workers=cfg.workers):
             ev.save(Path(job.path))
             done_rollouts += job.k
             minutes = (time.perf_counter() - t_jobs) / 60.0

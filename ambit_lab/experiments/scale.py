@@ -30,6 +30,9 @@ class Scale:
         e5_episodes: E5 (episode, strategies to execute) pairs (the paper: five strategies
             over two commands).
         e5_body_scales: E5 body-path scales of the extra hard-mode candidates.
+        closed_loop_episodes: held-out test episodes of E4 / E3 (paper: 160).
+        closed_loop_seeds: seeds per episode of E4 / E3 (paper: 3).
+        e0_episodes: oracle episodes of E0 (paper: 3000).
     """
 
     name: ScaleName
@@ -40,6 +43,9 @@ class Scale:
     train_patience: int
     e5_episodes: tuple[tuple[int, int], ...]
     e5_body_scales: tuple[float, ...]
+    closed_loop_episodes: int = 2
+    closed_loop_seeds: int = 1
+    e0_episodes: int = 3
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -57,13 +63,16 @@ TINY = Scale(
 )
 SMALL = Scale(
     name="small",
-    e1e2_episodes=24,
+    e1e2_episodes=60,
     e1e2_k=16,
     n_bootstrap=4999,
     train_max_epochs=300,
     train_patience=30,
     e5_episodes=((10, 3), (5, 2)),
     e5_body_scales=(0.6, 1.2, 0.8),
+    closed_loop_episodes=40,
+    closed_loop_seeds=1,
+    e0_episodes=1000,
 )
 PAPER = Scale(
     name="paper",
@@ -74,6 +83,9 @@ PAPER = Scale(
     train_patience=30,
     e5_episodes=((10, 3), (5, 2)),
     e5_body_scales=(0.6, 1.2, 0.8),
+    closed_loop_episodes=160,
+    closed_loop_seeds=3,
+    e0_episodes=3000,
 )
 SCALES: dict[str, Scale] = {s.name: s for s in (TINY, SMALL, PAPER)}
 

@@ -7,14 +7,11 @@ the run stops. Resuming skips finished episodes (see :mod:`ambit_lab.oracle.data
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import time
-from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from rich.console import Console
 from rich.progress import (
@@ -39,9 +36,9 @@ from ambit_lab.oracle.dataset import (
     write_manifest,
 )
 from ambit_lab.oracle.episode import EpisodeResult, OracleCfg, run_episode
+from ambit_lab.parallel import Executor, stream
 from ambit_lab.tasks import Shard, Task
 
-Executor = Literal["local", "ray"]
 _ROBOT: dict[str, Robot] = {}
 
 
@@ -66,38 +63,6 @@ class RunReport:
     requested: int
     elapsed_s: float
     removed_partial: int
-
-
-def _local(jobs: list[tuple[Any, ...]], workers: int) -> Iterator[tuple[int, EpisodeResult]]:
-    if workers <= 1:
-        for job in jobs:
-            yield _work(*job)
-        return
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = [pool.submit(_work, *job) for job in jobs]
-        for fut in as_completed(futures):
-            yield fut.result()
-
-
-def _ray(jobs: list[tuple[Any, ...]], address: str | None) -> Iterator[tuple[int, EpisodeResult]]:
-    try:
-        import ray
-    except ImportError as err:
-        raise RuntimeError("the ray executor needs ray: pip install -e '.[cluster]'") from err
-    started = not ray.is_initialized()
-    if started:
-        ray.init(
-            address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True
-        )
-    try:
-        remote = ray.remote(_work)
-        pending = [remote.remote(*job) for job in jobs]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def run_oracle(
@@ -142,9 +107,7 @@ def run_oracle(
     skipped = [e for e in episodes if e in done]
     jobs = [(shard.robot, e, shard.task(e), episode_seed(seed, e), cfg) for e in todo]
     workers = workers or os.cpu_count() or 1
-    stream = (
-        _ray(jobs, address) if executor == "ray" else _local(jobs, min(workers, max(len(jobs), 1)))
-    )
+    results = stream(_work, jobs, executor=executor, workers=workers, address=address)
     computed: list[int] = []
     n_valid = n_cands = 0
     console = Console(stderr=True)
@@ -164,7 +127,7 @@ def run_oracle(
     ]
     with Progress(*columns, console=console, disable=not progress) as bar:
         job = bar.add_task("oracle", total=len(jobs), rate="-", valid="-")
-        for episode, result in stream:
+        for episode, result in results:
             write_episode(root, episode, result)
             computed.append(episode)
             n_valid += int(result.valid[:, tolerance_column("mild")].sum())

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from ambit_lab.experiments.e0_stats import e0_stats
 from ambit_lab.oracle.dataset import load_dataset
-from ambit_lab.oracle.stats import e0_stats
 from ambit_lab.provenance import REPO
 
 

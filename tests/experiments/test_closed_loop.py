@@ -1,0 +1,165 @@
+"""The closed-loop runner of E4/E3: paired counts, the failure breakdown, terciles, the
+held-out file, resume, and a shift that the executed trajectory violates."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ambit_lab.experiments.closed_loop import Row, RunJob, episode_run_metrics, plan_runs
+from ambit_lab.experiments.closed_loop_run import ClosedLoopCfg, run_closed_loop
+from ambit_lab.experiments.closed_loop_stats import (
+    anticipatory,
+    failure_breakdown,
+    paired_counts,
+    per_episode,
+    tercile_edges,
+    tercile_of,
+)
+from ambit_lab.experiments.exceptions import ExperimentInputError, ResumeMismatchError
+from ambit_lab.experiments.heldout import default_heldout, load_heldout
+from ambit_lab.model import load_robot
+from ambit_lab.planner.constraints import ConstraintSet, PelvisKeepOutBox
+
+EASY = 11  # a held-out R1 episode on which B1 is valid at the loose tolerance
+
+
+def _run(ep: int, rep: int, mild: bool, strict: bool = False, **kw: object) -> dict:
+    return {"episode": ep, "replicate": rep, "success_mild": mild, "success_strict": strict} | kw
+
+
+def test_paired_counts_on_a_built_case() -> None:
+    ours = [
+        _run(0, 0, True),
+        _run(0, 1, True),
+        _run(1, 0, False),
+        _run(1, 1, True),
+        _run(2, 0, True),
+    ]
+    ref = [
+        _run(0, 0, False),
+        _run(0, 1, True),
+        _run(1, 0, True),
+        _run(1, 1, True),
+        _run(2, 0, True),
+    ]
+    assert paired_counts(ours, ref, "mild") == {"wins": 1, "losses": 1, "pairs": 5}
+    # a deterministic reference (replicate 0 only) stands for every replicate of its episode
+    det = [_run(0, 0, False), _run(1, 0, True), _run(2, 0, False)]
+    assert paired_counts(ours, det, "mild") == {"wins": 3, "losses": 1, "pairs": 5}
+
+
+def test_failure_breakdown_counts_first_failures_in_a_fixed_order() -> None:
+    rs = [
+        {"first_failure_mild": "no_fall"},
+        {"first_failure_mild": "hands_within_tolerance"},
+        {"first_failure_mild": "no_fall"},
+        {"first_failure_mild": "constraint"},
+        {"first_failure_mild": None},
+    ]
+    got = failure_breakdown(rs, "mild")
+    assert got == {"hands_within_tolerance": 1, "no_fall": 2, "constraint": 1}
+    assert list(got) == ["hands_within_tolerance", "no_fall", "constraint"]
+
+
+def test_anticipatory_is_undefined_without_saturation_or_recruitment() -> None:
+    assert anticipatory({"t_sat_s": 1.0, "t_rec_s": 0.6, "anticipation_margin_s": 0.4}) == 1.0
+    assert anticipatory({"t_sat_s": 1.0, "t_rec_s": 1.3, "anticipation_margin_s": -0.3}) == 0.0
+    assert np.isnan(anticipatory({"t_sat_s": None, "t_rec_s": 1.0, "anticipation_margin_s": 1}))
+    assert np.isnan(anticipatory({"t_sat_s": 1.0, "t_rec_s": None, "anticipation_margin_s": 1}))
+
+
+def test_terciles_split_episodes_by_growth_and_replicates_are_averaged() -> None:
+    rs = [{"episode": e, "g": float(e)} for e in range(9)] + [{"episode": 0, "g": 2.0}]
+    growth = per_episode(rs, "g")
+    assert growth[0] == 1.0  # (0 + 2) / 2
+    edges = tercile_edges(growth)
+    groups = [tercile_of(g, edges) for g in growth.values()]
+    assert sorted(groups) == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+
+
+def test_shipped_heldout_set_is_solvable_test_split_with_tasks() -> None:
+    h = load_heldout(default_heldout("r1"), "r1")
+    d = json.loads(default_heldout("r1").read_text())
+    assert set(h.test) <= set(d["split"]["test"])
+    assert not set(h.tuning) & set(d["split"]["test"])  # tuning comes from validation
+    assert all(h.info[e]["n_valid"] >= 1 for e in h.test)
+    assert h.task(h.test[0]).duration_s > 0
+    with pytest.raises(ExperimentInputError, match="not 'g1'"):
+        load_heldout(default_heldout("r1"), "g1")
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("r1")
+
+
+def _job(robot, spec: dict, episode: int = EASY) -> RunJob:
+    h = load_heldout(default_heldout("r1"), "r1")
+    rows = [Row(name="x", label="x", spec=spec)]
+    (job,) = plan_runs("t", Path("/nonexistent"), rows, h, [episode], seeds=1, models={})
+    return job
+
+
+def test_a_shift_the_executed_trajectory_violates_is_a_failure(robot) -> None:
+    """B1 on an episode it solves at loose; with a keep-out box around the home pelvis (B1
+    cannot express it as a bound when its reference is inside) it runs the same motion, and the
+    run is counted a failure, first failure "constraint"."""
+    free = episode_run_metrics(_job(robot, {"method": "b1"}))
+    assert free["success_loose"] and free["constraints_satisfied"]
+    p = robot.q_home[:3]
+    box = ConstraintSet(constraints=(PelvisKeepOutBox(center_m=tuple(p), size_m=(0.3, 0.3, 0.3)),))
+    shifted = episode_run_metrics(_job(robot, {"method": "b1", "constraints": box.to_dict()}))
+    assert not shifted["constraints_satisfied"] and shifted["constraint_violation"] > 0
+    assert not any(shifted[f"success_{t}"] for t in ("strict", "mild", "loose"))
+    assert shifted["first_failure_loose"] == "constraint"
+
+
+ROWS = [
+    Row(name="b1", label="B1", spec={"method": "b1"}),
+    Row(
+        name="ours_single",
+        label="ours single",
+        spec={"method": "ambit", "model": "cvae", "k": 4, "replan_s": None},
+    ),
+]
+
+
+def _strip(result: dict) -> dict:
+    t = json.loads(json.dumps(result["table"]))
+    for r in t["rows"]:
+        r.pop("wall_s_median")
+        r.pop("plan_latency_ms_median")
+    return t
+
+
+def test_interrupted_and_resumed_run_gives_the_same_table(tmp_path: Path) -> None:
+    from ambit_lab.experiments.closed_loop_run import shipped_models
+
+    assert "cvae" in shipped_models("r1")
+    cfg = ClosedLoopCfg(scale="tiny", episodes=2, seeds=1)
+    whole = run_closed_loop("t", tmp_path / "whole", ROWS, cfg, progress=False)
+
+    class StopError(Exception):
+        pass
+
+    done: list[RunJob] = []
+
+    def stop_after_two(job: RunJob) -> None:
+        done.append(job)
+        if len(done) == 2:
+            raise StopError
+
+    with pytest.raises(StopError):
+        run_closed_loop("t", tmp_path / "cut", ROWS, cfg, progress=False, on_done=stop_after_two)
+    assert len(list((tmp_path / "cut" / "runs").glob("*/*.json"))) == 2
+    resumed = run_closed_loop("t", tmp_path / "cut", ROWS, cfg, progress=False)
+    assert resumed["timing"]["runs_this_session"] == 2  # nothing redone, nothing doubled
+    assert len(list((tmp_path / "cut" / "runs").glob("*/*.json"))) == 4
+    assert _strip(resumed) == _strip(whole)
+    other = ClosedLoopCfg(scale="tiny", episodes=2, seeds=1, seed=7)
+    with pytest.raises(ResumeMismatchError):
+        run_closed_loop("t", tmp_path / "cut", ROWS, other, progress=False)
