@@ -1,6 +1,6 @@
 """The closed-loop methods of E3/E4 as one call: the planner (``ambit``) and the baselines
 ``b1`` (with a shift as QP bounds), ``b2`` (the regressor's single output through the same
-runtime), ``b3`` (per-pose model, 50 ms replanning) and ``b4`` (16 restarts), each executed in
+runtime), ``b3`` (per-pose CVAE, 50 ms replanning) and ``b4`` (16 restarts), each executed in
 full dynamics and summarised in one JSON-ready dict (what ``ambit rollout --mode ...`` prints).
 """
 
@@ -34,16 +34,18 @@ class MethodCfg:
 
     Attributes:
         method: ``ambit``, ``b1``, ``b2``, ``b3`` or ``b4``.
-        ckpt: the model checkpoint (ambit: any kind; b2: a regressor; b3: a per-pose model).
+        ckpt: the model checkpoint (ambit: any kind; b2: a regressor; b3: a per-pose CVAE
+            from ``ambit train-b3``).
         sampler_kind: refuse a checkpoint of another kind (None: any).
-        k: samples per replan (b2: forced to 1).
+        k: samples per replan (b2: forced to 1; b3 draws its own 8 per 50 ms update, see
+            :class:`~ambit_lab.planner.baselines.b3.B3RunCfg`).
         replan_s: replan period [s]; None: a single plan at t = 0.
         latency: zero, measured or fixed.
         execution: soft or hard.
         fallback: hold home when nothing passes verification.
         constraints: the test-time shift (filters; B1: bounds where expressible).
         payload_kg: wrist payload on each wrist [kg] (0: none).
-        seed: the run's seed.
+        seed: the run's seed (b3: seeds its sampling generator).
     """
 
     method: Method = "ambit"
@@ -131,8 +133,9 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
         from ambit_lab.planner.baselines.b3 import B3Model, run_b3
 
         if cfg.ckpt is None:
-            raise PlannerError("method b3: needs a per-pose model (--ckpt, from train_b3)")
-        rec, info = run_b3(robot, task, B3Model.load(cfg.ckpt), changes=changes)
+            raise PlannerError("method b3: needs a per-pose CVAE (--ckpt, from ambit train-b3)")
+        model = B3Model.load(cfg.ckpt, robot=robot.name)
+        rec, info = run_b3(robot, task, model, seed=cfg.seed, changes=changes)
         extra |= info
     t_sat, _ = frozen_body_t_sat_s(robot, task)
     summary = rollout_summary(rec, robot, t_sat)
