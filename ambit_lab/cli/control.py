@@ -8,7 +8,7 @@ from typing import Annotated, Any, Literal, cast
 import typer
 from rich.table import Table
 
-from ambit_lab.cli.common import JsonFlag, console, fail, print_json
+from ambit_lab.cli.common import JsonFlag, console, err_console, fail, print_json
 from ambit_lab.cli.learn import DEFAULT_CHECKPOINT
 
 
@@ -56,7 +56,7 @@ def rollout_cmd(
         typer.Option(
             "--mode",
             help="QP mode with a fixed plan (b1, soft, hard, arms_only), the planner (ambit) "
-            "or a baseline (b2 regressor, b3 per-pose model, b4 re-optimisation).",
+            "or a baseline (b2 regressor, b3 per-pose CVAE at 50 ms, b4 re-optimisation).",
         ),
     ] = "b1",
     executor: Annotated[
@@ -73,7 +73,7 @@ def rollout_cmd(
         typer.Option(
             "--ckpt",
             help="Model checkpoint (ambit: default the shipped R1 CVAE; "
-            "b2: a regressor; b3: a per-pose model).",
+            "b2: a regressor; b3: a per-pose CVAE from train-b3).",
         ),
     ] = None,
     sampler: Annotated[
@@ -99,7 +99,9 @@ def rollout_cmd(
         Path | None,
         typer.Option("--constraints", help="A constraint-set JSON (the planner's registry)."),
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the run.")] = 0,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Seed of the run (ambit, b3: sampling; b4: restarts).")
+    ] = 0,
     record: Annotated[Path | None, typer.Option("--record", help="Save the record (.npz).")] = None,
     rrd: Annotated[Path | None, typer.Option("--rrd", help="Export a rerun recording.")] = None,
     as_json: JsonFlag = False,
@@ -259,29 +261,95 @@ def _finish(
 
 def train_b3_cmd(
     data: Annotated[Path, typer.Option("--data", help="An oracle data set (folder).")],
-    out: Annotated[Path, typer.Option("--out", help="Where to write the B3 model (.pt).")],
+    out: Annotated[Path, typer.Option("--out", help="Where to write the B3 checkpoint (.pt).")],
     robot: Annotated[str, typer.Option("--robot", help="Robot name (r1, g1).")] = "r1",
-    epochs: Annotated[int, typer.Option("--epochs", help="Full-batch Adam epochs.")] = 300,
-    seed: Annotated[int, typer.Option("--seed", help="Training seed.")] = 0,
+    shard: Annotated[
+        Path | None,
+        typer.Option("--shard", help="The task shard (default: the manifest's shard_path)."),
+    ] = None,
+    tolerance: Annotated[
+        Literal["strict", "mild", "loose"],
+        typer.Option("--tolerance", help="Candidates valid at this tolerance give the pairs."),
+    ] = "mild",
+    stride: Annotated[
+        int, typer.Option("--stride", help="Every stride-th 50 ms sample of each rollout.")
+    ] = 2,
+    epochs: Annotated[int, typer.Option("--epochs", help="Maximum epochs.")] = 200,
+    patience: Annotated[int, typer.Option("--patience", help="Early-stopping patience.")] = 20,
+    batch_size: Annotated[int, typer.Option("--batch-size", help="Pairs per minibatch.")] = 512,
+    lr: Annotated[float, typer.Option("--lr", help="Adam learning rate.")] = 1e-3,
+    latent: Annotated[int, typer.Option("--latent", help="Latent dimensions of the CVAE.")] = 4,
+    seed: Annotated[int, typer.Option("--seed", help="Training seed (init, batches).")] = 0,
+    split_seed: Annotated[int, typer.Option("--split-seed", help="Episode split seed.")] = 0,
+    threads: Annotated[int, typer.Option("--threads", help="torch CPU threads.")] = 1,
     as_json: JsonFlag = False,
 ) -> None:
-    """Train the B3 per-pose model (current hand target -> pelvis and waist state) on the
-    executed states of an oracle data set's valid candidates."""
+    """Train B3's per-pose CVAE (current hand target -> pelvis and waist state) on the executed
+    states of an oracle data set's valid candidates, split by episode, with early stopping on
+    the validation split; write the checkpoint and, beside it, a JSON summary (config, split,
+    losses, provenance). Progress goes to stderr, one line per epoch."""
+    import dataclasses
+    import json
+    import math
+
+    import torch
+
+    from ambit_lab.codec import HomeFrame
+    from ambit_lab.learn import EpochStats, LearnError, TrainCfg, find_shard
     from ambit_lab.model import ModelError, load_robot
     from ambit_lab.oracle.exceptions import OracleError
     from ambit_lab.planner import PlannerError
-    from ambit_lab.planner.baselines.b3 import B3TrainCfg, train_b3
+    from ambit_lab.planner.baselines.b3 import B3TrainCfg, b3_pairs, fit_b3
+
+    torch.set_num_threads(threads)
+
+    def on_epoch(e: EpochStats) -> None:
+        val = "-" if math.isnan(e.val_loss) else f"{e.val_loss:.4g}"
+        parts = "  ".join(f"{k} {v:.4g}" for k, v in e.parts.items())
+        err_console.print(
+            f"epoch {e.epoch:4d}  loss {e.train_loss:.4g}  val {val}  {parts}  "
+            f"({e.elapsed_s:.2f} s/epoch)"
+        )
 
     try:
+        defaults = B3TrainCfg()
+        cfg = B3TrainCfg(
+            tolerance=tolerance,
+            stride=stride,
+            model=dataclasses.replace(defaults.model, latent_dims=latent),
+            train=TrainCfg(
+                max_epochs=epochs, patience=patience, batch_size=batch_size, lr=lr, seed=seed
+            ),
+            split_seed=split_seed,
+        )
         rob = load_robot(robot)
-        model = train_b3(rob, data, B3TrainCfg(epochs=epochs, seed=seed))
+        task_shard = find_shard(data, shard)
+        pairs = b3_pairs(rob, data, cfg.tolerance, cfg.stride, task_shard)
+        err_console.print(
+            f"{len(pairs)} pairs from {len(set(pairs.episode.tolist()))} episodes "
+            f"(stride {stride}, shard {'checked' if task_shard is not None else 'not found'})"
+        )
+        model = fit_b3(pairs, HomeFrame.from_robot(rob), cfg, on_epoch)
         model.save(out)
-    except (ModelError, OracleError, PlannerError, ValueError, OSError) as err:
+    except (ModelError, OracleError, PlannerError, LearnError, ValueError, OSError) as err:
         fail(err)
+    p = model.payload
+    summary = {k: p[k] for k in ("kind", "robot", "model_cfg", "dims", "data", "split")}
+    summary |= {"checkpoint": str(out), "train": p["train"], "provenance": p["provenance"]}
+    out.with_suffix(".json").write_text(json.dumps(summary, indent=2) + "\n")
+    tr = p["train"]
     info = {
         "out": str(out),
-        "pairs": model.payload["n_pairs"],
-        "train_loss": model.payload["train_loss"],
+        "pairs": p["data"]["pairs"],
+        "examples": p["data"]["examples"],
+        "episodes": {k: len(v) for k, v in p["split"].items() if k != "seed"},
+        "epochs": tr["epochs"],
+        "best_epoch": tr["best_epoch"],
+        "best_val_loss": tr["best_val_loss"],
+        "first_train_loss": tr["train_loss"][0],
+        "last_train_loss": tr["train_loss"][-1],
+        "stopped_early": tr["stopped_early"],
+        "elapsed_s": tr["elapsed_s"],
     }
     if as_json:
         print_json(info)

@@ -1,5 +1,5 @@
-"""Baselines in full dynamics: B1 with a shift as QP bounds, B2 through the runtime, B3 per-pose
-model, B4 re-optimisation."""
+"""Baselines in full dynamics: B1 with a shift as QP bounds, B2 through the runtime, B4
+re-optimisation (B3, the per-pose CVAE: tests/planner/test_b3.py)."""
 
 from __future__ import annotations
 
@@ -11,12 +11,9 @@ import pytest
 from ambit_lab.model import Robot
 from ambit_lab.planner import ConstraintSet, PlannerError, WaistRange, executed_constraints
 from ambit_lab.planner.baselines.b1 import run_b1
-from ambit_lab.planner.baselines.b3 import B3TrainCfg, run_b3, train_b3
 from ambit_lab.planner.baselines.b4 import B4, B4Cfg
 from ambit_lab.tasks import Task
 from tests.planner.conftest import CKPT, box_ahead
-
-DEMO = Path(__file__).resolve().parents[2] / "data" / "r1_demo"
 
 
 def test_b1_with_a_keep_out_box_as_bounds_stays_out_of_the_box(r1: Robot, task: Task) -> None:
@@ -66,14 +63,3 @@ def test_b2_runs_the_regressor_once_per_replan_through_the_runtime(
     assert all(e["counts"]["sampled"] == 1 for e in s["replans"])
     with pytest.raises(PlannerError, match="not regressor"):
         run_method(r1, task, MethodCfg(method="b2", ckpt=CKPT))
-
-
-def test_b3_trains_on_executed_states_and_replans_every_50_ms(r1: Robot, task: Task) -> None:
-    """The per-pose model trains on the demo data's executed states, round-trips through a
-    file and replans every 50 ms (60 updates on a 3 s task) in full dynamics."""
-    model = train_b3(r1, DEMO, B3TrainCfg(epochs=20, stride=8))
-    assert model.payload["n_pairs"] > 1000
-    rec, info = run_b3(r1, task, model)
-    assert info["updates"] == 60 and len(rec) == 301 and not rec.fell.any()
-    x = np.zeros((1, 12))
-    assert model.predict(x).shape == (1, 8)
