@@ -24,8 +24,10 @@ filtered pose. Independent draws per step would jump between the modes of the pe
 distribution; picking the nearest sample is what makes a per-pose sampler temporally
 consistent. An exponential filter (``alpha`` per update) smooths the picks; the soft-mode
 tracker follows a short reference from the current reference state to the filtered pose over
-the next 50 ms, then holds it. An update whose filtered pose moves more than 1 cm or 3 deg
-from the previous one counts as a switch.
+the next 50 ms, then holds it. A *switch* is an update whose picked sample jumps from the
+previous pick by more than 1 cm (pelvis position) or 3 deg (pelvis rotation, or a waist
+joint): the sampler changing its mind, which the filter then smooths (the filtered pose itself
+moves less than 0.2 m/s, so it never jumps that far in 50 ms).
 
 Checkpoint: a ``torch.save`` of plain types and tensors (loads with
 ``torch.load(weights_only=True)``) with the fields of :mod:`ambit_lab.learn.checkpoint`
@@ -446,6 +448,7 @@ def run_b3(
     z_f = np.zeros(8)  # the filtered pose
     z_ref = np.zeros(8)  # the reference's pose at the update time
     updates = switches = 0
+    last_pick = np.zeros(8)
     R_home = np.asarray(home.R_world_pelvis_home)
     args = (np.asarray(home.p_world_pelvis_home_m), R_home, np.asarray(home.waist_home_rad))
     while not sim.done:
@@ -454,14 +457,15 @@ def run_b3(
         if k % every == 0:
             samples = model.sample(model.condition(task, t), run.n_samples, gen)[0]  # (n, 8)
             pick = samples[model.nearest(samples, z_f)]
-            prev = z_f.copy()
             z_f = z_f + run.alpha * (pick - z_f)
-            updates += 1
-            if (
-                np.linalg.norm(z_f[:3] - prev[:3]) > SWITCH_POS_M
-                or np.linalg.norm(z_f[3:6] - prev[3:6]) > SWITCH_ROT_RAD
+            if updates and (
+                np.linalg.norm(pick[:3] - last_pick[:3]) > SWITCH_POS_M
+                or np.linalg.norm(pick[3:6] - last_pick[3:6]) > SWITCH_ROT_RAD
+                or np.abs(pick[6:8] - last_pick[6:8]).max() > SWITCH_ROT_RAD
             ):
                 switches += 1
+            last_pick = pick
+            updates += 1
             state = ref.at(t)
             z_ref[:3] = state.T_world_pelvis[:3, 3] - args[0]
             z_ref[3:6] = pin.log3(state.T_world_pelvis[:3, :3] @ R_home.T)
