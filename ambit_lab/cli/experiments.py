@@ -222,6 +222,22 @@ def _run_e5(out: Path, robot: str, scale: str, seed: int, mismatch_seed: int) ->
     console.print(f"{n} files executed, {summary['n_refused']} refused -> {out}/table_e5.*")
 
 
+@app.command("report")
+def report_cmd(
+    results: Annotated[Path, typer.Option("--results", help="The results folder.")] = Path(
+        "results"
+    ),
+    out: Annotated[Path | None, typer.Option("--out", help="Default: RESULTS/REPORT.md.")] = None,
+) -> None:
+    """Write REPORT.md: the paper's headline figures beside ours (read from the result files)
+    and a verdict per claim H1-H4 by a stated rule."""
+    from ambit_lab.experiments.report import build_report
+
+    target = out or results / "REPORT.md"
+    target.write_text(build_report(results))
+    console.print(f"-> {target}")
+
+
 @app.command("heldout")
 def heldout_cmd(
     data: Annotated[Path, typer.Option("--data", help="The oracle dataset the model saw.")],

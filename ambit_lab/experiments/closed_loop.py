@@ -122,6 +122,7 @@ def method_cfg(spec: dict[str, Any], seed: int) -> MethodCfg:
         fallback=bool(spec.get("fallback", True)),
         constraints=ConstraintSet.from_dict(spec.get("constraints", {"constraints": []})),
         payload_kg=float(spec.get("payload_kg", 0.0)),
+        pelvis_speed_cap_mps=spec.get("pelvis_speed_cap_mps"),
         seed=seed,
     )
 

@@ -39,7 +39,9 @@ def _ours(**kw: Any) -> dict[str, Any]:
 
 def e4_rows(k_sweep: tuple[int, ...] = (8, 32, 64)) -> list[Row]:
     """Every row of the paper's Table IV (with its figures: mild / strict / anticipatory /
-    boundary error [cm] / switches), the K sweep and the two latency rows."""
+    boundary error [cm] / switches), the two latency rows, B1 with its pelvis speed cap raised
+    to 0.25 and 0.40 m/s (the paper: success falls, 0.74 to 0.62 on the R1, to 0.46 on the G1)
+    and the K sweep."""
 
     def paper(m: float, s: float, a: float | None, b: float | None, sw: float | None) -> dict:
         return {"mild": m, "strict": s, "anticipatory": a, "boundary_err_cm": b, "switches": sw}
@@ -117,6 +119,15 @@ def e4_rows(k_sweep: tuple[int, ...] = (8, 32, 64)) -> list[Row]:
             spec=_ours(latency="measured"),
             group="beyond the paper",
         ),
+    ]
+    rows += [
+        Row(
+            name=f"b1_cap{cap:g}",
+            label=f"B1, pelvis speed cap {cap:g} m/s",
+            spec={"method": "b1", "pelvis_speed_cap_mps": cap},
+            group="B1 speed cap (G1 ablation)",
+        )
+        for cap in (0.25, 0.40)
     ]
     paper_k = {8: 0.80, 32: 0.80, 64: 0.78}
     rows += [

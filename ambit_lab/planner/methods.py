@@ -58,6 +58,7 @@ class MethodCfg:
     fallback: bool = True
     constraints: ConstraintSet = field(default_factory=ConstraintSet)
     payload_kg: float = 0.0
+    pelvis_speed_cap_mps: float | None = None
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -115,7 +116,18 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
     elif cfg.method == "b1":
         from ambit_lab.planner.baselines.b1 import run_b1
 
-        rec = run_b1(robot, task, cfg.constraints, changes=changes)
+        rcfg_b1 = None
+        if cfg.pelvis_speed_cap_mps is not None:
+            from dataclasses import replace
+
+            from ambit_lab.control.simulation import RolloutCfg
+
+            base = RolloutCfg()
+            rcfg_b1 = replace(
+                base, wbik=replace(base.wbik, v_pelvis_max_mps=cfg.pelvis_speed_cap_mps)
+            )
+            extra["pelvis_speed_cap_mps"] = cfg.pelvis_speed_cap_mps
+        rec = run_b1(robot, task, cfg.constraints, cfg=rcfg_b1, changes=changes)
         extra["qp_bounds"] = rec.meta["qp_bounds"]
     elif cfg.method == "b4":
         from ambit_lab.planner.baselines.b4 import B4
