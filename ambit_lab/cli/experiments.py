@@ -71,6 +71,10 @@ def run_cmd(
             "--heldout", help="e4/e3: held-out file (default: data/heldout/<robot>_main.json)."
         ),
     ] = None,
+    tuned: Annotated[
+        Path | None,
+        typer.Option("--tuned", help="e4/e3: tuned.json of `ambit exp tune` (planner rows)."),
+    ] = None,
 ) -> None:
     """Run an experiment; re-running the same command resumes.
 
@@ -111,6 +115,7 @@ def run_cmd(
             executor=executor,
             workers=workers,
             seed=seed,
+            tuned=None if tuned is None else str(tuned),
         )
         _run_closed_loop(experiment, out, cl)
         return
@@ -175,8 +180,8 @@ def _run_e0(
             data=data,
             episodes=episodes,
             workers=workers,
-            executor=executor,
-        )  # type: ignore[arg-type]
+            executor=executor,  # type: ignore[arg-type]
+        )
     except (DatasetError, OracleError, ModelError, TaskError, OSError) as err:
         fail(err)
     console.print((out / e0.TABLE_MD).read_text(), markup=False, soft_wrap=True)
@@ -220,6 +225,50 @@ def _run_e5(out: Path, robot: str, scale: str, seed: int, mismatch_seed: int) ->
     console.print(md.split("## One row per log")[0].rstrip(), markup=False, soft_wrap=True)
     n = sum(c["executed"] for c in summary["candidates"])
     console.print(f"{n} files executed, {summary['n_refused']} refused -> {out}/table_e5.*")
+
+
+@app.command("tune")
+def tune_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder (created, or resumed).")],
+    robot: Annotated[str, typer.Option("--robot", help="Robot.")] = "r1",
+    scale: Annotated[
+        Literal["tiny", "small", "paper"], typer.Option("--scale", help="Bootstrap resamples.")
+    ] = "small",
+    episodes: Annotated[
+        int | None, typer.Option("--episodes", help="Tuning episodes at most (default: all).")
+    ] = None,
+    ckpt_dir: Annotated[
+        Path | None, typer.Option("--ckpt-dir", help="Checkpoints (default: the shipped).")
+    ] = None,
+    workers: Annotated[int, typer.Option("--workers", help="Rollout processes.")] = 1,
+) -> None:
+    """The protocol's tuning step: verification tolerance x reference weight on the held-out
+    tuning episodes, chosen by the rule fixed in ambit_lab/experiments/tune.py; writes
+    OUT/tuned.json for `ambit exp run e4|e3 --tuned`."""
+    from ambit_lab.experiments import tune
+    from ambit_lab.experiments.closed_loop_run import ClosedLoopCfg
+    from ambit_lab.experiments.exceptions import ExperimentError
+    from ambit_lab.learn import LearnError
+
+    cfg = ClosedLoopCfg(
+        robot=robot,
+        scale=scale,
+        episodes=episodes,
+        seeds=1,
+        ckpt_dir=None if ckpt_dir is None else str(ckpt_dir),
+        workers=workers,
+    )
+    try:
+        result = tune.run(out, cfg)
+    except (ExperimentError, LearnError, OSError) as err:
+        fail(err)
+    for r in result["table"]["rows"]:
+        console.print(
+            f"{r['name']:16s} mild {r['success_mild']['mean']:.2f}  "
+            f"strict {r['success_strict']['mean']:.2f}"
+        )
+    console.print(f"rule: {tune.RULE}")
+    console.print(f"chosen: {result['chosen']} -> {out / tune.TUNED_JSON}")
 
 
 @app.command("report")

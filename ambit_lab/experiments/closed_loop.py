@@ -123,6 +123,8 @@ def method_cfg(spec: dict[str, Any], seed: int) -> MethodCfg:
         constraints=ConstraintSet.from_dict(spec.get("constraints", {"constraints": []})),
         payload_kg=float(spec.get("payload_kg", 0.0)),
         pelvis_speed_cap_mps=spec.get("pelvis_speed_cap_mps"),
+        verify_pos_tol_m=spec.get("verify_pos_tol_m"),
+        w_strategy=spec.get("w_strategy"),
         seed=seed,
     )
 

@@ -7,7 +7,7 @@ shipped ones, or a folder of ``ambit exp train-models``), the held-out episodes,
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +21,7 @@ from ambit_lab.experiments.closed_loop import (
 )
 from ambit_lab.experiments.closed_loop_table import closed_loop_table
 from ambit_lab.experiments.exceptions import ExperimentInputError
-from ambit_lab.experiments.heldout import default_heldout, load_heldout
+from ambit_lab.experiments.heldout import HeldoutSet, default_heldout, load_heldout
 from ambit_lab.experiments.scale import get_scale
 from ambit_lab.parallel import Executor
 from ambit_lab.provenance import REPO, provenance
@@ -75,6 +75,8 @@ class ClosedLoopCfg:
         reference: the row that paired counts are against.
         executor, workers: where the episode-runs run.
         seed: the base seed.
+        tuned: a ``tuned.json`` of ``ambit exp tune``: its hyperparameters go into every row of
+            the planner (method ``ambit``); None: the defaults.
     """
 
     robot: str = "r1"
@@ -88,6 +90,7 @@ class ClosedLoopCfg:
     executor: Executor = "local"
     workers: int = 1
     seed: int = 0
+    tuned: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -101,13 +104,24 @@ def run_closed_loop(
     *,
     progress: bool = True,
     on_done: Any = None,
+    heldout: HeldoutSet | None = None,
 ) -> dict[str, Any]:
-    """Run (or resume) a closed-loop experiment and return its result dict (not yet written)."""
+    """Run (or resume) a closed-loop experiment and return its result dict (not yet written);
+    ``heldout`` replaces the configured held-out set (the tuning step runs on its tuning
+    episodes)."""
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     scale = get_scale(cfg.scale)
     heldout_path = Path(cfg.heldout) if cfg.heldout else default_heldout(cfg.robot)
-    heldout = load_heldout(heldout_path, cfg.robot)
+    heldout = heldout or load_heldout(heldout_path, cfg.robot)
+    tuned: dict[str, float] = {}
+    if cfg.tuned:
+        from ambit_lab.experiments.tune import load_tuned
+
+        tuned = load_tuned(cfg.tuned)
+        rows = [
+            replace(r, spec=r.spec | tuned) if r.spec.get("method") == "ambit" else r for r in rows
+        ]
     models = models_from_dir(cfg.ckpt_dir) if cfg.ckpt_dir else shipped_models(cfg.robot)
     n_ep = cfg.episodes if cfg.episodes is not None else scale.closed_loop_episodes
     seeds = cfg.seeds if cfg.seeds is not None else scale.closed_loop_seeds
@@ -144,6 +158,7 @@ def run_closed_loop(
         "heldout": {"path": str(heldout_path), "sha256": heldout.sha256, "episodes": episodes},
         "heldout_data": heldout.data,
         "models": {n: str(p) for n, p in models.items()},
+        "tuned": tuned,
         "table": table,
         "timing": timing,
         "provenance": provenance(seed=cfg.seed, scale=scale.to_dict()),

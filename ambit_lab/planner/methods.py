@@ -7,12 +7,13 @@ full dynamics and summarised in one JSON-ready dict (what ``ambit rollout --mode
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
 from ambit_lab.control.model_changes import ModelChange, WristPayload
 from ambit_lab.control.record import RolloutRecord
+from ambit_lab.control.simulation import RolloutCfg
 from ambit_lab.control.track import frozen_body_t_sat_s
 from ambit_lab.control.validity import rollout_summary
 from ambit_lab.learn.sampler import Sampler
@@ -58,6 +59,8 @@ class MethodCfg:
     fallback: bool = True
     constraints: ConstraintSet = field(default_factory=ConstraintSet)
     payload_kg: float = 0.0
+    verify_pos_tol_m: float | None = None
+    w_strategy: float | None = None
     pelvis_speed_cap_mps: float | None = None
     seed: int = 0
 
@@ -92,15 +95,22 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
         sampler = _sampler(cfg, robot, "regressor" if cfg.method == "b2" else None)
         k = 1 if cfg.method == "b2" else cfg.k
         payload = (cfg.payload_kg, cfg.payload_kg)
-        selector = Selector(
-            robot, sampler, SelectorCfg(k=k), constraints=cfg.constraints, payload_kg=payload
-        )
+        scfg = SelectorCfg(k=k)
+        if cfg.verify_pos_tol_m is not None:
+            scfg = replace(scfg, verify=replace(scfg.verify, pos_tol_m=cfg.verify_pos_tol_m))
+        selector = Selector(robot, sampler, scfg, constraints=cfg.constraints, payload_kg=payload)
+        rollout_cfg = RolloutCfg()
+        if cfg.w_strategy is not None:
+            rollout_cfg = replace(
+                rollout_cfg, wbik=replace(rollout_cfg.wbik, w_strategy=cfg.w_strategy)
+            )
         rcfg = RuntimeCfg(
             execution=cfg.execution,
             replan_s=cfg.replan_s,
             fallback=cfg.fallback,
             latency=cfg.latency,
             seed=cfg.seed,
+            rollout=rollout_cfg,
         )
         res = Runtime(robot, selector, rcfg, changes).run(task)
         rec = res.record
@@ -112,16 +122,14 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
             "latency": cfg.latency.label(),
             "execution": cfg.execution,
             "fallback_enabled": cfg.fallback,
+            "verify_pos_tol_m": scfg.verify.pos_tol_m,
+            "w_strategy": rollout_cfg.wbik.w_strategy,
         }
     elif cfg.method == "b1":
         from ambit_lab.planner.baselines.b1 import run_b1
 
         rcfg_b1 = None
         if cfg.pelvis_speed_cap_mps is not None:
-            from dataclasses import replace
-
-            from ambit_lab.control.simulation import RolloutCfg
-
             base = RolloutCfg()
             rcfg_b1 = replace(
                 base, wbik=replace(base.wbik, v_pelvis_max_mps=cfg.pelvis_speed_cap_mps)

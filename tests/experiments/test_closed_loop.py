@@ -163,3 +163,26 @@ def test_interrupted_and_resumed_run_gives_the_same_table(tmp_path: Path) -> Non
     other = ClosedLoopCfg(scale="tiny", episodes=2, seeds=1, seed=7)
     with pytest.raises(ResumeMismatchError):
         run_closed_loop("t", tmp_path / "cut", ROWS, other, progress=False)
+
+
+def test_tuning_rule_picks_best_mild_then_strict_then_the_defaults() -> None:
+    from ambit_lab.experiments.tune import DEFAULT, GRID, choose
+
+    def row(g: dict, mild: float, strict: float) -> dict:
+        return {
+            "name": str(g),
+            "spec": dict(g),
+            "success_mild": {"mean": mild},
+            "success_strict": {"mean": strict},
+        }
+
+    other = next(g for g in GRID if g != DEFAULT)
+    assert (
+        choose({"rows": [row(DEFAULT, 0.8, 0.6), row(other, 0.9, 0.1)]})["w_strategy"]
+        == other["w_strategy"]
+    )
+    tie = choose({"rows": [row(other, 0.8, 0.6), row(DEFAULT, 0.8, 0.6)]})
+    assert {k: tie[k] for k in DEFAULT} == DEFAULT
+    by_strict = choose({"rows": [row(DEFAULT, 0.8, 0.5), row(other, 0.8, 0.6)]})
+    assert by_strict["verify_pos_tol_m"] == other["verify_pos_tol_m"]
+    assert by_strict["w_strategy"] == other["w_strategy"]
