@@ -140,7 +140,8 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
     elif cfg.method == "b4":
         from ambit_lab.planner.baselines.b4 import B4
 
-        rec, plan = B4(robot, constraints=cfg.constraints).run(task, cfg.seed, changes)
+        b4 = B4(robot, constraints=cfg.constraints, payload_kg=(cfg.payload_kg, cfg.payload_kg))
+        rec, plan = b4.run(task, cfg.seed, changes)
         extra |= {
             "plans": 1,
             "switches": 0,

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from ambit_lab.control.body_reference import (
     BlendReference,
@@ -82,11 +83,7 @@ class Verifier:
             robot, "arms_only", executor="kinematic", cfg=RolloutCfg(wbik=self.cfg.wbik)
         )
         self.payload_kg = np.asarray(payload_kg, dtype=float)  # (2,) left, right [kg]
-        self._hand_ids = [robot.frame_id(h) for h in robot.cfg.hand_frames]
-        self._A, self._b = shrink(
-            robot.support_polygon(robot.q_home), self.cfg.payload_com_margin_m
-        )
-        self._mass_kg = robot.mass_kg
+        self.payload_check = PayloadComCheck(robot, payload_kg, self.cfg.payload_com_margin_m)
 
     def __repr__(self) -> str:
         return f"Verifier(robot={self.robot.name!r}, horizon_s={self.cfg.horizon_s})"
@@ -137,13 +134,43 @@ class Verifier:
             worst = max(worst, float(m.err_pos_m.max()))
 
     def _payload_com_ok(self, p_world_com_m: np.ndarray) -> bool:
-        """Quasi-static CoM of the robot plus the payloads at the hands, inside the polygon."""
         data = self.sim.pin_data  # frame placements are fresh after the step's measurement
-        p = self._mass_kg * p_world_com_m[:2]
+        return self.payload_check.ok(p_world_com_m, data)
+
+
+class PayloadComCheck:
+    """The quasi-static CoM check with wrist payloads (the planner's verification and B4): the
+    CoM of the robot plus point masses at the hand frames, inside the home support polygon
+    shrunk by ``margin_m``."""
+
+    def __init__(self, robot: Robot, payload_kg: tuple[float, float], margin_m: float) -> None:
+        self.robot = robot
+        self.payload_kg = np.asarray(payload_kg, dtype=float)  # (2,) left, right [kg]
+        self._hand_ids = [robot.frame_id(h) for h in robot.cfg.hand_frames]
+        self._A, self._b = shrink(robot.support_polygon(robot.q_home), margin_m)
+        self._mass_kg = robot.mass_kg
+
+    @property
+    def loaded(self) -> bool:
+        return bool(self.payload_kg.any())
+
+    def ok(self, p_world_com_m: np.ndarray, data: pin.Data) -> bool:
+        """For the robot's CoM [m] and a Data whose frame placements are current."""
+        p = self._mass_kg * np.asarray(p_world_com_m)[:2]
         for m_kg, fid in zip(self.payload_kg, self._hand_ids, strict=True):
             p = p + m_kg * data.oMf[fid].translation[:2]
         com = p / (self._mass_kg + float(self.payload_kg.sum()))
         return bool(np.all(self._A @ com <= self._b))
 
+    def ok_trajectory(self, q: np.ndarray) -> bool:
+        """At every configuration (N, nq) of a trajectory."""
+        model, data = self.robot.pin_model, self.robot.pin_data
+        for qk in q:
+            com = pin.centerOfMass(model, data, qk)
+            pin.updateFramePlacements(model, data)
+            if not self.ok(com, data):
+                return False
+        return True
 
-__all__ = ["Verdict", "Verifier", "VerifyCfg"]
+
+__all__ = ["PayloadComCheck", "Verdict", "Verifier", "VerifyCfg"]

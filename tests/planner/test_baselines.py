@@ -63,3 +63,17 @@ def test_b2_runs_the_regressor_once_per_replan_through_the_runtime(
     assert all(e["counts"]["sampled"] == 1 for e in s["replans"])
     with pytest.raises(PlannerError, match="not regressor"):
         run_method(r1, task, MethodCfg(method="b2", ckpt=CKPT))
+
+
+def test_b4_with_a_payload_filters_restarts_by_the_loaded_com(r1: Robot, task: Task) -> None:
+    """A payload the support polygon cannot hold (15 kg per wrist, hands ahead of the feet)
+    removes every restart (the home fallback); none removes none; and the unloaded check passes
+    standing at home."""
+    from ambit_lab.planner.verify import PayloadComCheck
+
+    assert PayloadComCheck(r1, (0.0, 0.0), 0.01).ok_trajectory(r1.q_home[None])
+    cfg = B4Cfg(n_restarts=3)
+    free = B4(r1, cfg).plan(task, seed=0)
+    heavy = B4(r1, cfg, payload_kg=(15.0, 15.0)).plan(task, seed=0)
+    assert free.feasible.all() and free.chosen is not None
+    assert not heavy.feasible.any() and heavy.chosen is None

@@ -1,6 +1,7 @@
 """B4, test-time re-optimisation (paper Sec. V): 16 whole-body QP trajectories from
 random-restart references with full preview, filtered by the same checkers, the best by cost
-executed.
+executed. With a wrist payload the checkers include the planner's quasi-static CoM check
+(:class:`~ambit_lab.planner.verify.PayloadComCheck`) over each restart's track.
 
 Each restart is a kinematic soft-mode track of the whole task (:func:`~ambit_lab.control.track`)
 whose body reference is a random smooth pelvis and waist offset from home (minimum-jerk through
@@ -34,6 +35,7 @@ from ambit_lab.model import Robot
 from ambit_lab.oracle.candidates import strategy_of_run
 from ambit_lab.planner.constraints import ConstraintSet
 from ambit_lab.planner.cost import CostCfg, CostModel
+from ambit_lab.planner.verify import PayloadComCheck, VerifyCfg
 from ambit_lab.tasks import Task
 from ambit_lab.tasks.minjerk import minjerk_scaling
 
@@ -47,6 +49,7 @@ class B4Cfg:
     pelvis_rot_rad: tuple[float, float, float] = (0.08, 0.12, 0.15)
     waist_rad: float = 0.35
     n_waypoints: int = 3
+    payload_check_every: int = 5  # the payload CoM check on every 5th control step (50 ms)
     cost: CostCfg = field(default_factory=CostCfg)
     rollout: RolloutCfg = field(default_factory=RolloutCfg)
 
@@ -108,8 +111,10 @@ class B4:
         cfg: B4Cfg | None = None,
         constraints: ConstraintSet | None = None,
         cost_model: CostModel | None = None,
+        payload_kg: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         self.robot = robot
+        self.payload_check = PayloadComCheck(robot, payload_kg, VerifyCfg().payload_com_margin_m)
         self.cfg = cfg or B4Cfg()
         self.constraints = constraints or ConstraintSet()
         self.cost_model = cost_model or CostModel(robot, self.cfg.cost)
@@ -131,16 +136,21 @@ class B4:
         R_home = pin.Quaternion(q[3:7]).toRotationMatrix()
         w_home = q[robot.index.waist_q]
         half = np.array([*cfg.pelvis_m, *cfg.pelvis_rot_rad, cfg.waist_rad, cfg.waist_rad])
-        plans, err = [], []
+        plans, err, com_ok = [], [], []
         for _ in range(cfg.n_restarts):
             offset = random_smooth_offsets(rng, t, half, cfg.n_waypoints)
             ref = Strategy(t, offset, q[:3], R_home, w_home)
             run = track(robot, task, "soft", strategy=ref, cfg=cfg.rollout.wbik, hands=hands)
             plans.append(strategy_of_run(robot, run))
             err.append(float(run.err_pos_m.mean()))
+            com_ok.append(
+                self.payload_check.ok_trajectory(run.q[:: self.cfg.payload_check_every])
+                if self.payload_check.loaded
+                else True
+            )
         feasible = (
             self.constraints.filter(plans) if len(self.constraints) else np.ones(len(plans), bool)
-        )
+        ) & np.asarray(com_ok)
         z = np.stack([p.z_dev for p in plans])
         T0 = self._T_hand0
         targets = task.targets_world(T0[0], T0[1], t)
