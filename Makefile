@@ -10,7 +10,7 @@ DAQP        := daqp-$(DAQP_VERSION)
 DAQP_SHA256 := 2f27baf18d2acca14186498e651b34e0bed455627e777d3fd8ba655e7e40f920
 EXT_STAMP   := $(BUILD)/fastqp/.built
 
-.PHONY: setup ext browser test lint format bench workbench clean
+.PHONY: setup ext browser test lint format bench workbench lab clean
 
 setup: $(STAMP) $(EXT_STAMP)
 
@@ -71,6 +71,11 @@ bench: setup
 
 workbench: setup
 	$(BIN)/ambit app --robot r1 --data data/r1_demo
+
+# JupyterLab on notebooks/: the jupytext percent scripts (*.py) open as notebooks (jupytext's
+# contents manager and lab extension, installed with jupytext); outputs stay out of git
+lab: setup
+	$(BIN)/jupyter lab --notebook-dir=notebooks $$( [ "$$(id -u)" = 0 ] && echo --allow-root )
 
 clean:
 	rm -rf $(VENV) $(BUILD) .pytest_cache .ruff_cache .mypy_cache ambit_lab/control/fast/_fastqp*.so
