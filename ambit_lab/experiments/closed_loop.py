@@ -51,9 +51,20 @@ from ambit_lab.planner.constraints import ConstraintSet
 from ambit_lab.planner.latency import LatencyCfg
 from ambit_lab.planner.methods import MethodCfg, run_method
 from ambit_lab.tasks import task_from_dict
-from ambit_lab.tasks.atomic import atomic_write
+from ambit_lab.tasks.atomic import atomic_write, remove_temporaries
 
 RESULT_SCHEMA = 1
+#: The planner as the paper runs it (soft + fallback, K = 16, replan 0.5 s, the clock paused):
+#: the spec that every row of ours starts from.
+PLANNER_SPEC: dict[str, Any] = {
+    "method": "ambit",
+    "model": "cvae",
+    "k": 16,
+    "replan_s": 0.5,
+    "latency": "zero",
+    "execution": "soft",
+    "fallback": True,
+}
 BOUNDARY_WINDOW_S = 0.25  # half-width of the window around t_sat of the boundary error [s]
 GROWTH_WINDOW_S = 0.5  # window after t_sat of the frozen-body error growth [s]
 #: Methods whose run does not depend on the seed: one run stands for every seed.
@@ -315,11 +326,7 @@ def _finished(job: RunJob) -> bool:
 
 def clean_partial(out: Path) -> int:
     """Remove partial result files; how many."""
-    n = 0
-    for tmp in (out / "runs").glob("*/.*.tmp"):
-        tmp.unlink(missing_ok=True)
-        n += 1
-    return n
+    return remove_temporaries(out / "runs", "*/.*.tmp")
 
 
 def execute(
@@ -416,6 +423,7 @@ __all__ = [
     "BOUNDARY_WINDOW_S",
     "DETERMINISTIC",
     "GROWTH_WINDOW_S",
+    "PLANNER_SPEC",
     "RUNS_JSONL",
     "Row",
     "RunJob",

@@ -65,7 +65,7 @@ from ambit_lab.oracle.exceptions import OracleInputError
 from ambit_lab.parallel import stream
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import task_from_dict
-from ambit_lab.tasks.atomic import atomic_savez
+from ambit_lab.tasks.atomic import atomic_savez, remove_temporaries
 
 #: Checkpoint file names that ``ambit exp run e1e2 --ckpt-dir`` looks for, by model name.
 MODEL_FILES: dict[str, str] = {
@@ -471,11 +471,7 @@ def _check_existing(job: Job) -> bool:
 
 
 def _clean_partial(out: Path) -> int:
-    n = 0
-    for tmp in out.glob("*/*/.*.tmp"):
-        tmp.unlink(missing_ok=True)
-        n += 1
-    return n
+    return remove_temporaries(out, "*/*/.*.tmp")
 
 
 def episode_metrics(

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ambit_lab.experiments.closed_loop import Row
+from ambit_lab.experiments.closed_loop import PLANNER_SPEC, Row
 from ambit_lab.experiments.closed_loop_run import ClosedLoopCfg, run_closed_loop, select_rows
 from ambit_lab.experiments.closed_loop_stats import fmt_est
 from ambit_lab.experiments.closed_loop_table import table_markdown
@@ -148,15 +148,7 @@ def _spec(method: str, constraints: ConstraintSet | None, payload_kg: float) -> 
     c = (constraints or ConstraintSet()).to_dict()
     base: dict[str, Any] = {"constraints": c, "payload_kg": payload_kg}
     if method in ("ours", "flow"):
-        return base | {
-            "method": "ambit",
-            "model": "cvae" if method == "ours" else "flow",
-            "k": 16,
-            "replan_s": 0.5,
-            "latency": "zero",
-            "execution": "soft",
-            "fallback": True,
-        }
+        return base | PLANNER_SPEC | {"model": "cvae" if method == "ours" else "flow"}
     return base | {"method": method}
 
 

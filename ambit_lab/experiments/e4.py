@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ambit_lab.experiments.closed_loop import RUNS_JSONL, Row, read_runs_jsonl
+from ambit_lab.experiments.closed_loop import PLANNER_SPEC, RUNS_JSONL, Row, read_runs_jsonl
 from ambit_lab.experiments.closed_loop_run import ClosedLoopCfg, run_closed_loop, select_rows
 from ambit_lab.experiments.closed_loop_table import table_markdown
 
@@ -25,16 +25,7 @@ PAPER_LATENCY_S = 1.5  # the paper's plan time (Sec. V-D): the "latency simulate
 
 
 def _ours(**kw: Any) -> dict[str, Any]:
-    spec: dict[str, Any] = {
-        "method": "ambit",
-        "model": "cvae",
-        "k": 16,
-        "replan_s": 0.5,
-        "latency": "zero",
-        "execution": "soft",
-        "fallback": True,
-    }
-    return spec | kw
+    return PLANNER_SPEC | kw
 
 
 def e4_rows(k_sweep: tuple[int, ...] = (8, 32, 64)) -> list[Row]:

@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ambit_lab.experiments.closed_loop import Row
+from ambit_lab.experiments.closed_loop import PLANNER_SPEC, Row
 from ambit_lab.experiments.closed_loop_run import ClosedLoopCfg, run_closed_loop
 from ambit_lab.experiments.exceptions import ExperimentInputError
 from ambit_lab.experiments.heldout import default_heldout, load_heldout
@@ -40,16 +40,7 @@ def tuning_rows() -> list[Row]:
     rows = []
     for g in GRID:
         name = f"tol{100 * g['verify_pos_tol_m']:g}cm_w{g['w_strategy']:g}"
-        spec = {
-            "method": "ambit",
-            "model": "cvae",
-            "k": 16,
-            "replan_s": 0.5,
-            "latency": "zero",
-            "execution": "soft",
-            "fallback": True,
-        } | g
-        rows.append(Row(name=name, label=name, spec=spec, group="tuning grid"))
+        rows.append(Row(name=name, label=name, spec=PLANNER_SPEC | g, group="tuning grid"))
     return rows
 
 

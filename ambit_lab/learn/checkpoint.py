@@ -39,7 +39,8 @@ from ambit_lab.learn.split import Split
 from ambit_lab.tasks.atomic import atomic_write
 
 CHECKPOINT_SCHEMA = 1
-_KEYS = (
+#: The fields every checkpoint holds (strategy models and B3 alike).
+CHECKPOINT_KEYS = (
     "schema",
     "kind",
     "model_cfg",
@@ -122,7 +123,7 @@ class Checkpoint:
 
     @classmethod
     def from_payload(cls, p: dict[str, Any]) -> Checkpoint:
-        missing = [k for k in _KEYS if k not in p]
+        missing = [k for k in CHECKPOINT_KEYS if k not in p]
         if missing:
             raise CheckpointError(f"not an ambit-lab checkpoint: missing {missing}")
         if p["schema"] != CHECKPOINT_SCHEMA:

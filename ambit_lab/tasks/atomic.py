@@ -81,3 +81,13 @@ def atomic_savez(
             np.savez_compressed(fh, **payload)
 
     atomic_write(path, write)
+
+
+def remove_temporaries(root: str | os.PathLike[str], pattern: str) -> int:
+    """Delete the temporary files an interrupted atomic write left under ``root`` (``pattern``
+    is a glob of their names, e.g. ``"*/*/.*.tmp"``); how many."""
+    n = 0
+    for tmp in Path(root).glob(pattern):
+        tmp.unlink(missing_ok=True)
+        n += 1
+    return n

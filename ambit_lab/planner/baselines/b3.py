@@ -70,6 +70,7 @@ from ambit_lab.learn import (
     split_episodes,
     train_model,
 )
+from ambit_lab.learn.checkpoint import CHECKPOINT_KEYS
 from ambit_lab.model import Robot
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import Shard, Task, task_from_dict
@@ -82,20 +83,6 @@ C_DIMS = 12  # commanded hand poses: per hand position offset 3, rotation vector
 UPDATE_S = 0.05  # replanning period [s]
 SWITCH_POS_M = 0.01
 SWITCH_ROT_RAD = math.radians(3.0)
-_KEYS = (
-    "schema",
-    "kind",
-    "model_cfg",
-    "state_dict",
-    "robot",
-    "home",
-    "dims",
-    "data",
-    "split",
-    "normalizer",
-    "train",
-    "provenance",
-)
 
 
 def _model_cfg() -> CvaeCfg:
@@ -266,7 +253,7 @@ def _check_payload(p: dict[str, Any], robot: str | None) -> None:
     """Raise :class:`CheckpointMismatchError` naming the first field that differs."""
     if p.get("kind") != B3_KIND:
         raise CheckpointMismatchError("kind", B3_KIND, p.get("kind"))
-    missing = [k for k in _KEYS if k not in p]
+    missing = [k for k in CHECKPOINT_KEYS if k not in p]
     if missing:
         raise CheckpointError(f"not a B3 checkpoint: missing {missing}")
     if p["schema"] != B3_SCHEMA:
