@@ -4,7 +4,8 @@ episodes (from the validation split, disjoint from the test episodes) under a ru
 before any test run:
 
     RULE: the grid point with the highest success at mild over the tuning episodes; ties go to
-    the higher success at strict, then to the paper's defaults (2 cm, weight 5).
+    the higher success at strict, then to the paper's defaults (2 cm, weight 5), then to the
+    first in grid order.
 
 ``ambit exp tune --robot r1 --scale small --out DIR`` writes ``DIR/tuned.json`` (the choice,
 the rule, every grid point's figures); ``ambit exp run e4|e3 --tuned DIR/tuned.json`` applies
@@ -26,7 +27,8 @@ from ambit_lab.tasks.atomic import atomic_write
 
 RULE = (
     "the grid point with the highest success at mild over the tuning episodes; ties go to the "
-    "higher success at strict, then to the paper's defaults (2 cm, weight 5)"
+    "higher success at strict, then to the paper's defaults (2 cm, weight 5), then to the first in "
+    "grid order"
 )
 DEFAULT = {"verify_pos_tol_m": 0.02, "w_strategy": 5.0}
 GRID = tuple(
