@@ -566,6 +566,9 @@ def aggregate(
                 return est.to_dict()
 
             eps = list(per_ep.values())
+            n_valid = np.array([m["oracle_valid"] for m in eps], dtype=float)
+            edges = np.quantile(n_valid, [1 / 3, 2 / 3])
+            terc = np.digitize(n_valid, edges, right=True)  # 0: fewest valid oracle strategies
             models[name] = {
                 "label": MODEL_LABELS.get(name, name),
                 "kind": cks[0].kind,
@@ -578,6 +581,19 @@ def aggregate(
                 },
                 "coverage": ci([m["coverage"] for m in eps]),
                 "mmd2": ci([m["mmd2"] for m in eps]),
+                "precision_mild_by_difficulty": {
+                    "edges_oracle_valid": edges.tolist(),
+                    "terciles": [
+                        ci(
+                            [
+                                m["precision"]["mild"]
+                                for m, t in zip(eps, terc, strict=True)
+                                if t == j
+                            ]
+                        )
+                        for j in range(3)
+                    ],
+                },
                 "per_episode": {str(e): m for e, m in per_ep.items()},
             }
         table[s.name] = {
@@ -636,6 +652,20 @@ def table_markdown(result: dict[str, Any]) -> str:
                 f"| {_fmt(m['p_at_least_one_valid'][tol])} | {_fmt(m['coverage'])} "
                 f"| {_fmt(m['mmd2'])} | {m['k']} | {m['replicates']} | {m['episodes']} |"
             )
+        first = next(iter(s["models"].values()))
+        if "precision_mild_by_difficulty" in first:
+            lo, hi = first["precision_mild_by_difficulty"]["edges_oracle_valid"]
+            lines += [
+                "",
+                f"Precision at mild by difficulty: terciles of the episode's valid oracle "
+                f"strategies (of 41; edges {lo:g}, {hi:g}; the first tercile is the hardest)",
+                "",
+                "| model | fewest valid | middle | most valid |",
+                "|---|---|---|---|",
+            ]
+            for m in s["models"].values():
+                t = m["precision_mild_by_difficulty"]["terciles"]
+                lines.append(f"| {m['label']} | " + " | ".join(_fmt(x) for x in t) + " |")
         lines += ["", f"Episodes: {', '.join(str(e) for e in s['episodes'])}", ""]
     prov = result["provenance"]
     lines += [
