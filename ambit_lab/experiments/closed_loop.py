@@ -136,6 +136,7 @@ def method_cfg(spec: dict[str, Any], seed: int) -> MethodCfg:
         pelvis_speed_cap_mps=spec.get("pelvis_speed_cap_mps"),
         verify_pos_tol_m=spec.get("verify_pos_tol_m"),
         w_strategy=spec.get("w_strategy"),
+        bounds_in_tracker=bool(spec.get("bounds_in_tracker", False)),
         seed=seed,
     )
 

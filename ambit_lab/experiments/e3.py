@@ -20,6 +20,11 @@ it; the lean is the hardest shift, as in the paper. (Tried first: +-15 deg of wa
 12%, a 1 deg lean 83% leaving 13 episodes.)
 - **payload**: 0.75 kg on each wrist (the executed model changes; verification adds the
   quasi-static CoM check).
+
+Beyond the paper, a fifth column: ours with the shift's QP bounds also in the tracker and in
+its B1 fallback (``bounds_in_tracker``): the paper's planner enforces a shift by selection
+alone, so its soft executor and its reactive fallback can still carry the executed body across
+it.
 """
 
 from __future__ import annotations
@@ -63,6 +68,7 @@ METHOD_LABELS = {
     "flow": "ours (flow)",
     "b1": "B1 with bounds",
     "b4": "B4 re-opt.",
+    "ours_bounds": "ours (CVAE) + bounds in tracker",
 }
 #: The paper's Table V, mild (strict).
 PAPER = {
@@ -149,6 +155,8 @@ def _spec(method: str, constraints: ConstraintSet | None, payload_kg: float) -> 
     base: dict[str, Any] = {"constraints": c, "payload_kg": payload_kg}
     if method in ("ours", "flow"):
         return base | PLANNER_SPEC | {"model": "cvae" if method == "ours" else "flow"}
+    if method == "ours_bounds":
+        return base | PLANNER_SPEC | {"bounds_in_tracker": True}
     return base | {"method": method}
 
 
@@ -159,13 +167,17 @@ def e3_rows(robot: Robot) -> list[Row]:
     for shift, label in SHIFT_LABELS.items():
         for m, mlabel in METHOD_LABELS.items():
             payload = 0.75 if shift == PAYLOAD else 0.0
-            mild, strict = PAPER[shift][m]
+            paper = (
+                dict(zip(("mild", "strict"), PAPER[shift][m], strict=True))
+                if m in PAPER[shift]
+                else {}
+            )
             rows.append(
                 Row(
                     name=f"{shift}__{m}",
                     label=f"{label}: {mlabel}",
                     spec=_spec(m, shifts.get(shift), payload),
-                    paper={"mild": mild, "strict": strict},
+                    paper=paper,
                     group=label,
                 )
             )
@@ -205,10 +217,10 @@ def shift_matrix_markdown(result: dict[str, Any]) -> str:
                 cells.append("--")
                 continue
             s = r["success_strict"]["mean"]
-            pm, ps = PAPER[shift][m]
+            paper = PAPER[shift].get(m)
             cells.append(
-                f"{fmt_est(r['success_mild'])} ({'--' if s is None else f'{s:.2f}'}) "
-                f"[{pm:.2f} ({ps:.2f})]"
+                f"{fmt_est(r['success_mild'])} ({'--' if s is None else f'{s:.2f}'})"
+                + ("" if paper is None else f" [{paper[0]:.2f} ({paper[1]:.2f})]")
             )
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     lat = []

@@ -61,6 +61,7 @@ class MethodCfg:
     payload_kg: float = 0.0
     verify_pos_tol_m: float | None = None
     w_strategy: float | None = None
+    bounds_in_tracker: bool = False
     pelvis_speed_cap_mps: float | None = None
     seed: int = 0
 
@@ -111,6 +112,7 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
             latency=cfg.latency,
             seed=cfg.seed,
             rollout=rollout_cfg,
+            bounds_in_tracker=cfg.bounds_in_tracker,
         )
         res = Runtime(robot, selector, rcfg, changes).run(task)
         rec = res.record
@@ -124,6 +126,7 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
             "fallback_enabled": cfg.fallback,
             "verify_pos_tol_m": scfg.verify.pos_tol_m,
             "w_strategy": rollout_cfg.wbik.w_strategy,
+            "bounds_in_tracker": cfg.bounds_in_tracker,
         }
     elif cfg.method == "b1":
         from ambit_lab.planner.baselines.b1 import run_b1
