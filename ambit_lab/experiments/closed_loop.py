@@ -12,8 +12,11 @@ A **row** is a name, a label and a *spec*, plain data that becomes a
 ``regressor``, ``b3``); ``latency`` is ``zero``, ``measured`` or seconds; ``constraints`` a
 :class:`~ambit_lab.planner.constraints.ConstraintSet` dict (the test-time shift).
 
-Per episode-run (:func:`episode_run_metrics`) the file holds: success at each tolerance
-(valid *and* the executed trajectory satisfies the row's constraints); the first failure at
+Per episode-run (:func:`episode_run_metrics`) the file holds: validity and success at each
+tolerance (success: valid *and* the executed trajectory satisfies the row's constraints within
+:data:`EXEC_TOLERANCE`, 5 mm or 0.29 deg of summed violation: the torque layer's tracking
+noise; with the shift as QP bounds the executed body overshoots them by 0.1-1.2 mm); the first
+failure at
 each tolerance (the criterion that failed earliest, ``constraint`` when only the shift was
 violated); the anticipation margin t_sat - t_rec [s]; the *boundary error*, the mean over the
 steps within 0.25 s of t_sat of the larger of the two hand position errors [m]; the peak hand
@@ -67,6 +70,9 @@ PLANNER_SPEC: dict[str, Any] = {
 }
 BOUNDARY_WINDOW_S = 0.25  # half-width of the window around t_sat of the boundary error [s]
 GROWTH_WINDOW_S = 0.5  # window after t_sat of the frozen-body error growth [s]
+#: Summed constraint violation [m or rad] the executed trajectory may show and still satisfy
+#: the shift (module docstring); the raw violation is kept, so results can be rescored.
+EXEC_TOLERANCE = 0.005
 #: Methods whose run does not depend on the seed: one run stands for every seed.
 DETERMINISTIC = ("b1",)
 
@@ -260,7 +266,8 @@ def episode_run_metrics(job: RunJob) -> dict[str, Any]:
     corrective = (
         float(np.linalg.norm(np.diff(p[after], axis=0), axis=1).sum()) if after.sum() > 1 else 0.0
     )
-    ok = bool(s["constraints"]["satisfied"])
+    violation = float(s["constraints"]["violation"])
+    ok = violation <= EXEC_TOLERANCE
     out: dict[str, Any] = {
         "key": job.key(),
         "row": job.row,
@@ -275,7 +282,7 @@ def episode_run_metrics(job: RunJob) -> dict[str, Any]:
         "frozen_growth_m_per_s": growth,
         "corrective_pelvis_m": corrective,
         "constraints_satisfied": ok,
-        "constraint_violation": s["constraints"]["violation"],
+        "constraint_violation": violation,
         "fell": s["fell"],
         "switches": s.get("switches", 0),
         "fallbacks": s.get("fallbacks", 0),
@@ -286,11 +293,28 @@ def episode_run_metrics(job: RunJob) -> dict[str, Any]:
     }
     for tol in TOLERANCE_NAMES:
         v = s["validity"][tol]
+        out[f"valid_{tol}"] = bool(v["valid"])
         out[f"success_{tol}"] = bool(v["valid"] and ok)
         out[f"first_failure_{tol}"] = _first_failure(v, ok)
     return {
         k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()
     }
+
+
+def rescore(r: dict[str, Any], exec_tolerance: float = EXEC_TOLERANCE) -> dict[str, Any]:
+    """A result with its success, constraint verdict and first failure recomputed for an
+    execution tolerance from what the file keeps (validity per tolerance, or the first
+    failure of files that predate it, and the raw violation)."""
+    out = dict(r)
+    ok = float(r["constraint_violation"]) <= exec_tolerance
+    out["constraints_satisfied"] = ok
+    for tol in TOLERANCE_NAMES:
+        first = r[f"first_failure_{tol}"]
+        valid = r.get(f"valid_{tol}", first in (None, "constraint"))
+        out[f"valid_{tol}"] = bool(valid)
+        out[f"success_{tol}"] = bool(valid and ok)
+        out[f"first_failure_{tol}"] = first if not valid else (None if ok else "constraint")
+    return out
 
 
 def _work(job: RunJob) -> tuple[RunJob, dict[str, Any]]:
@@ -394,7 +418,7 @@ def load_results(out: Path, jobs: Sequence[RunJob]) -> dict[str, list[dict[str, 
     """Row name -> the results of its jobs (every job must be finished)."""
     rows: dict[str, list[dict[str, Any]]] = {}
     for j in jobs:
-        rows.setdefault(j.row, []).append(read_result(Path(j.path)))
+        rows.setdefault(j.row, []).append(rescore(read_result(Path(j.path))))
     return rows
 
 
@@ -423,6 +447,7 @@ def read_runs_jsonl(path: Path) -> dict[str, list[dict[str, Any]]]:
 __all__ = [
     "BOUNDARY_WINDOW_S",
     "DETERMINISTIC",
+    "EXEC_TOLERANCE",
     "GROWTH_WINDOW_S",
     "PLANNER_SPEC",
     "RUNS_JSONL",
@@ -436,6 +461,7 @@ __all__ = [
     "plan_runs",
     "read_result",
     "read_runs_jsonl",
+    "rescore",
     "resolve_spec",
     "result_path",
     "write_runs_jsonl",

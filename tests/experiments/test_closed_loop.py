@@ -186,3 +186,19 @@ def test_tuning_rule_picks_best_mild_then_strict_then_the_defaults() -> None:
     by_strict = choose({"rows": [row(DEFAULT, 0.8, 0.5), row(other, 0.8, 0.6)]})
     assert by_strict["verify_pos_tol_m"] == other["verify_pos_tol_m"]
     assert by_strict["w_strategy"] == other["w_strategy"]
+
+
+def test_rescore_applies_the_execution_tolerance_to_the_kept_violation() -> None:
+    from ambit_lab.experiments.closed_loop import EXEC_TOLERANCE, rescore
+
+    base = {f"first_failure_{t}": "constraint" for t in ("strict", "mild", "loose")}
+    grazed = rescore(base | {"constraint_violation": 0.2 * EXEC_TOLERANCE})
+    assert grazed["success_mild"] and grazed["constraints_satisfied"]
+    assert grazed["first_failure_mild"] is None
+    crossed = rescore(base | {"constraint_violation": 3 * EXEC_TOLERANCE})
+    assert not crossed["success_mild"] and crossed["first_failure_mild"] == "constraint"
+    missed = rescore(
+        base | {"first_failure_mild": "hands_within_tolerance", "constraint_violation": 0.0}
+    )
+    assert not missed["success_mild"] and missed["success_loose"]
+    assert missed["first_failure_mild"] == "hands_within_tolerance"
