@@ -172,7 +172,11 @@ def _e3(res: Path) -> tuple[str, dict[str, Any] | None]:
     path = res / "e3" / "table_e3.json"
     d = _load(path)
     rows = _rows_by_name(d)
-    t = _Table("E3, R1: success at mild under the five shifts, ours (CVAE) / B1 / B4", str(path))
+    t = _Table(
+        "E3, R1: success at mild under the five shifts, ours (CVAE) / B1 / B4 / ours + bounds "
+        "in tracker (paper: the first three)",
+        str(path),
+    )
     paper = {
         "torso": "0.86 / 0.74 / 0.78",
         "keepout": "0.87 / 0.74 / 0.78",
@@ -181,7 +185,7 @@ def _e3(res: Path) -> tuple[str, dict[str, Any] | None]:
         "payload": "0.61 / 0.43 / 0.58",
     }
     for shift, p in paper.items():
-        cells = [rows.get(f"{shift}__{m}") for m in ("ours", "b1", "b4")]
+        cells = [rows.get(f"{shift}__{m}") for m in ("ours", "b1", "b4", "ours_bounds")]
         ours = " / ".join(NOT_YET if c is None else _num(c["success_mild"]["mean"]) for c in cells)
         t.add(shift, ours, p)
     return t.text(), d
@@ -254,14 +258,23 @@ def _verdicts(e0: Any, e1e2: Any, e4: Any, e3: Any) -> list[str]:
         out.append(f"- **H3** (preview helps in closed loop): {NOT_YET}.")
     rows3 = _rows_by_name(e3)
     shifts = ("torso", "keepout", "waist", "lean", "payload")
-    pairs = [(rows3.get(f"{s}__ours"), rows3.get(f"{s}__b1")) for s in shifts]
-    full = [(a, b) for a, b in pairs if a is not None and b is not None]
-    if len(full) == len(shifts):
-        wins = sum(a["success_mild"]["mean"] >= b["success_mild"]["mean"] for a, b in full)
+    parts = []
+    for method, label in (
+        ("ours", "ours (selection alone, as the paper)"),
+        ("ours_bounds", "ours + the shift's bounds in the tracker"),
+    ):
+        pairs = [(rows3.get(f"{s}__{method}"), rows3.get(f"{s}__b1")) for s in shifts]
+        full = [(a, b) for a, b in pairs if a is not None and b is not None]
+        if len(full) == len(shifts):
+            wins = sum(a["success_mild"]["mean"] >= b["success_mild"]["mean"] for a, b in full)
+            parts.append((label, wins))
+    if parts:
+        wins0 = parts[0][1]
+        verdict = "holds" if wins0 == len(shifts) else "does not hold on every shift"
+        detail = "; ".join(f"{lab}: {w} of 5" for lab, w in parts)
         out.append(
-            f"- **H4** (constraints unseen in training are honoured by selection): "
-            f"{'holds' if wins == 5 else 'does not hold on every shift'} by the rule *ours is "
-            f"at least B1 on all five shifts at mild*: {wins} of 5."
+            f"- **H4** (constraints unseen in training are honoured by selection): {verdict} by "
+            f"the rule *ours is at least B1 on all five shifts at mild*: {detail}."
         )
     else:
         out.append(f"- **H4** (zero-shot constraint shift): {NOT_YET}.")
