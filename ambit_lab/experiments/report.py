@@ -125,6 +125,17 @@ def _e1e2(res: Path) -> tuple[str, dict[str, Any] | None]:
     return t.text(), d
 
 
+#: The paper's G1 figures (Sec. V-E) where they differ from the R1's Table IV.
+PAPER_G1_E4 = {
+    "ours": "0.85 / 0.77",
+    "b1": "0.53 / 0.45",
+    "nopreview_soft": "0.47 / ",
+    "anticipatory_ours": "69%",
+    "anticipatory_b1": "61%",
+    "paired": "82 / 4 (mild)",
+}
+
+
 def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
     path = res / sub / "table_e4.json"
     d = _load(path)
@@ -147,6 +158,8 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
             else (f"{fmt_est(r['success_mild'])} / {_num(r['success_strict']['mean'])}")
         )
         paper = f"{p.get('mild', '')} / {p.get('strict', '')}" if p else ""
+        if robot == "g1":
+            paper = PAPER_G1_E4.get(name, "")
         t.add(f"{label}: success mild [CI] / strict", ours, paper)
     for name, label in (("ours", "ours"), ("b1", "B1")):
         r = rows.get(name)
