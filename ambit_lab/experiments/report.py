@@ -167,7 +167,9 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
         t.add(
             f"{label}: anticipatory share",
             NOT_YET if a is None else f"{100 * a:.0f}%",
-            {"ours": "48%", "b1": "35%"}[name],
+            PAPER_G1_E4[f"anticipatory_{name}"]
+            if robot == "g1"
+            else {"ours": "48%", "b1": "35%"}[name],
         )
     r = rows.get("ours")
     if r and "paired_vs_reference" in r:
@@ -176,7 +178,7 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
             "ours vs B1, paired wins / losses (mild; strict)",
             f"{pc['mild']['wins']} / {pc['mild']['losses']}; "
             f"{pc['strict']['wins']} / {pc['strict']['losses']}",
-            "69 / 20; 127 / 18",
+            PAPER_G1_E4["paired"] if robot == "g1" else "69 / 20; 127 / 18",
         )
     return t.text(), d
 
