@@ -59,6 +59,7 @@ from ambit_lab.planner.fan import (
 from ambit_lab.tasks import FAMILY_NAMES, Task, load_task_file, read_shard, task_to_dict
 from ambit_lab.viz import ViserRobot
 from ambit_lab.viz.fan import FanView, fan_styles
+from ambit_lab.viz.mesh_lod import LOD_SCENE
 from ambit_lab.viz.playback import Execution, execution_figure
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments
@@ -240,12 +241,29 @@ EDITORS: dict[type[Constraint], type[ConstraintEditor]] = {
 }
 
 
+@dataclass(frozen=True, kw_only=True)
+class WorkbenchCfg:
+    """How the scene is drawn.
+
+    Attributes:
+        face_ratio: fraction of the robot's triangles sent to the browser (1: full meshes).
+        shadows: shadow casting by the default lights and the robot (costly without a GPU).
+        material: the robot meshes' material (``toon3`` renders in about half the time of
+            ``standard`` in software WebGL).
+    """
+
+    face_ratio: float = LOD_SCENE
+    shadows: bool = False
+    material: Literal["standard", "toon3", "toon5"] = "toon3"
+
+
 class Session:
     """One tab: its state, scene and GUI. ``api`` is a client handle (or, in tests, a server)."""
 
-    def __init__(self, api: Api, data: WorkbenchData) -> None:
+    def __init__(self, api: Api, data: WorkbenchData, cfg: WorkbenchCfg | None = None) -> None:
         self.api = api
         self.data = data
+        self.cfg = cfg or WorkbenchCfg()
         rob = data.robot
         self.state = WorkbenchState(
             robot=rob.name, data_dir=str(data.data_dir) if data.data_dir else None
@@ -274,6 +292,7 @@ class Session:
     # -- scene ---------------------------------------------------------------------------------
     def _build_scene(self, rob: Robot) -> None:
         scene = self.api.scene
+        scene.configure_default_lights(cast_shadow=self.cfg.shadows)
         scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.1)
         scene.add_line_segments(
             "/support_polygon",
@@ -282,8 +301,17 @@ class Session:
             thickness=0.004,
         )
         # translucent, so the pelvis curves inside the body stay visible
+        # by default a tenth of the triangles, no shadows: a browser without a GPU stays responsive
         self.robot = ViserRobot(
-            self.api, rob.mj_model, self.mj, frames=rob.cfg.hand_frames, opacity=0.45
+            self.api,
+            rob.mj_model,
+            self.mj,
+            frames=rob.cfg.hand_frames,
+            opacity=0.45,
+            face_ratio=self.cfg.face_ratio,
+            cast_shadow=self.cfg.shadows,
+            material=self.cfg.material,
+            frame_style="lines",
         )
         self.task_view = TaskView(self.api)
         self.fan_view = FanView(self.api)
@@ -713,14 +741,20 @@ class Workbench:
     on_session: list[Callable[[Session], None]] = field(default_factory=list)
 
 
-def setup(server: viser.ViserServer, robot: Robot, data: str | Path | None) -> Workbench:
+def setup(
+    server: viser.ViserServer,
+    robot: Robot,
+    data: str | Path | None,
+    cfg: WorkbenchCfg | None = None,
+) -> Workbench:
     """Serve the workbench on ``server``: each connecting tab gets its own :class:`Session`."""
     wb = Workbench(server, WorkbenchData(robot, data))
+    cfg = cfg or WorkbenchCfg()
     server.gui.configure_theme(control_width="large")
 
     @server.on_client_connect
     def _(client: viser.ClientHandle) -> None:
-        session = Session(client, wb.data)
+        session = Session(client, wb.data, cfg)
         wb.sessions[client.client_id] = session
         for cb in wb.on_session:
             cb(session)

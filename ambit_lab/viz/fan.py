@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 import viser
@@ -20,12 +21,14 @@ from ambit_lab.planner.fan import (
     tolerance_index,
     violation_segments,
 )
+from ambit_lab.viz.lines import simplify_polyline
 
 VALID_RGB = (40, 170, 80)  # valid at the chosen tolerance
 INVALID_RGB = (230, 130, 40)  # executed, but not valid at the chosen tolerance
 STRUCK_RGB = (150, 150, 150)  # violates a test-time constraint (struck out)
 VIOLATION_RGB = (220, 20, 30)  # the samples where a struck-out curve violates
 SELECTED_RGB = (30, 110, 255)  # the selected candidate
+CURVE_TOL_M = 5e-4  # a drawn tube's axis stays within this of the curve's samples [m]
 
 
 def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 6) -> tuple[np.ndarray, np.ndarray]:
@@ -86,10 +89,15 @@ class FanView:
     """A fan in a viser scene: one clickable tube per candidate under ``prefix`` and one
     line-segment node for the violating samples.
 
+    Each curve is simplified to :data:`CURVE_TOL_M` before it becomes a tube (a 117-sample
+    curve keeps about a fifth of its points), so the fan costs little to render without a GPU.
+
     Args:
         api: the server or one client (a per-client scene).
         prefix: scene-tree prefix.
         radius_m: tube radius [m].
+        sides: vertices per tube ring.
+        material: viser's mesh material.
     """
 
     def __init__(
@@ -97,10 +105,14 @@ class FanView:
         api: viser.ViserServer | viser.ClientHandle,
         prefix: str = "/fan",
         radius_m: float = 0.0025,
+        sides: int = 5,
+        material: Literal["standard", "toon3", "toon5"] = "toon3",
     ) -> None:
         self.api = api
         self.prefix = prefix.rstrip("/")
         self.radius_m = radius_m
+        self.sides = sides
+        self.material: Literal["standard", "toon3", "toon5"] = material
         self.tubes: list[viser.MeshHandle] = []
         self.violations: viser.LineSegmentsHandle | None = None
         self._pick: list[Callable[[int], None]] = []
@@ -124,9 +136,17 @@ class FanView:
         scene = self.api.scene
         with self.api.atomic():
             for k in range(len(fan)):
-                v, f = tube_mesh(fan.p_world_pelvis[k], self.radius_m)
+                p = fan.p_world_pelvis[k]
+                v, f = tube_mesh(p[simplify_polyline(p, CURVE_TOL_M)], self.radius_m, self.sides)
                 tube = scene.add_mesh_simple(
-                    f"{self.prefix}/curves/{k:02d}", v, f, color=VALID_RGB, opacity=1.0
+                    f"{self.prefix}/curves/{k:02d}",
+                    v,
+                    f,
+                    color=VALID_RGB,
+                    opacity=1.0,
+                    material=self.material,
+                    cast_shadow=False,
+                    receive_shadow=False,
                 )
                 tube.on_click(self._clicked(k))
                 self.tubes.append(tube)

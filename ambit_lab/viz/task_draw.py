@@ -1,4 +1,4 @@
-"""The task and the ground in a viser scene: hand target splines with their initial and final
+"""The task and the ground in a viser scene: hand target paths with their initial and final
 target frames, the support polygon, and translucent ghost robots (batched meshes)."""
 
 from __future__ import annotations
@@ -9,10 +9,13 @@ import viser
 
 from ambit_lab.model import Robot
 from ambit_lab.tasks import Task
-from ambit_lab.viz.meshes import BodyMesh, body_meshes, decimate
+from ambit_lab.viz.lines import AxesLines, polyline_segments, simplify_polyline
+from ambit_lab.viz.mesh_lod import LOD_GHOST, lod_meshes
+from ambit_lab.viz.meshes import BodyMesh
 
 HAND_RGB = ((30, 100, 230), (220, 40, 40))  # left, right
 GHOST_RGB = (120, 160, 230)
+PATH_TOL_M = 5e-4  # a drawn hand path stays within this of the sampled targets [m]
 
 
 def hand_target_poses(robot: Robot, task: Task, n: int = 121) -> tuple[np.ndarray, np.ndarray]:
@@ -31,40 +34,41 @@ def _wxyz(R: np.ndarray) -> np.ndarray:
 
 
 class TaskView:
-    """The two hand target trajectories (splines) and the initial and final target frames."""
+    """The two hand target trajectories (polylines) and the initial and final target frames,
+    in two line-segment nodes (cheap to render without a GPU)."""
 
     def __init__(self, api: viser.ViserServer | viser.ClientHandle, prefix: str = "/task") -> None:
         self.api = api
         self.prefix = prefix.rstrip("/")
         self.nodes: list[viser.SceneNodeHandle] = []
+        self.frames = AxesLines(api, f"{self.prefix}/frames", length_m=0.06, thickness_m=0.004)
 
     def show(self, T_world_hand: np.ndarray) -> None:
-        """Draw targets (n, 2, 4, 4): one spline per hand, frames at the first and last pose."""
+        """Draw targets (n, 2, 4, 4): one polyline per hand, frames at the first and last pose."""
         self.clear()
-        scene = self.api.scene
+        segs, rgb = [], []
+        for h, colour in enumerate(HAND_RGB):
+            p = T_world_hand[:, h, :3, 3]
+            s = polyline_segments(p[simplify_polyline(p, PATH_TOL_M)])
+            segs.append(s)
+            rgb.append(np.broadcast_to(np.asarray(colour, dtype=np.uint8), s.shape))
         with self.api.atomic():
-            for h, rgb in enumerate(HAND_RGB):
-                p = T_world_hand[:, h, :3, 3]
-                self.nodes.append(
-                    scene.add_spline_catmull_rom(
-                        f"{self.prefix}/spline_{h}", p, color=rgb, thickness=0.004
-                    )
+            self.nodes.append(
+                self.api.scene.add_line_segments(
+                    f"{self.prefix}/paths",
+                    np.concatenate(segs),
+                    np.concatenate(rgb),
+                    thickness=0.004,
                 )
-                for end, i in (("initial", 0), ("final", -1)):
-                    self.nodes.append(
-                        scene.add_frame(
-                            f"{self.prefix}/{end}_{h}",
-                            axes_length=0.06,
-                            axes_radius=0.004,
-                            position=p[i],
-                            wxyz=_wxyz(T_world_hand[i, h, :3, :3]),
-                        )
-                    )
+            )
+            ends = T_world_hand[[0, -1]].reshape(-1, 4, 4)  # (4, 4, 4): initial and final, 2 hands
+            self.frames.set_poses(ends[:, :3, 3], ends[:, :3, :3])
 
     def clear(self) -> None:
         for node in self.nodes:
             node.remove()
         self.nodes = []
+        self.frames.remove()
 
 
 def support_polygon_segments(hull_xy: np.ndarray, z_m: float = 0.002) -> np.ndarray:
@@ -74,24 +78,23 @@ def support_polygon_segments(hull_xy: np.ndarray, z_m: float = 0.002) -> np.ndar
 
 
 class GhostRobots:
-    """Translucent copies of a robot at several configurations: one batched mesh per body
-    (decimated), so the geometry is sent once per body whatever the number of ghosts."""
+    """Translucent copies of a robot at several configurations: one batched mesh per body at a
+    low level of detail (``face_ratio`` of the triangles, :func:`lod_meshes`), so the geometry
+    is sent once per body whatever the number of ghosts."""
 
     def __init__(
         self,
         api: viser.ViserServer | viser.ClientHandle,
         model: mujoco.MjModel,
         prefix: str = "/ghosts",
-        cell_m: float = 0.01,
+        face_ratio: float = LOD_GHOST,
         opacity: float = 0.35,
     ) -> None:
         self.api = api
         self.model = model
         self.prefix = prefix.rstrip("/")
         self.opacity = opacity
-        self.meshes: dict[int, BodyMesh] = {
-            b: decimate(m, cell_m) for b, m in body_meshes(model, 1).items()
-        }
+        self.meshes: dict[int, BodyMesh] = lod_meshes(model, face_ratio)
         self.nodes: list[viser.BatchedMeshHandle] = []
         self._n = 0
 

@@ -8,11 +8,15 @@ message group.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import mujoco
 import numpy as np
 import viser
 
-from ambit_lab.viz.meshes import BodyMesh, body_meshes
+from ambit_lab.viz.lines import AxesLines
+from ambit_lab.viz.mesh_lod import lod_meshes
+from ambit_lab.viz.meshes import BodyMesh
 
 _POSE_TOL = 1e-9  # [m] and [quaternion units]: a body that moved less is not re-sent
 
@@ -33,6 +37,13 @@ class ViserRobot:
         frames: MuJoCo site names to draw as coordinate frames (e.g. the hand frames).
         frame_length_m: axis length of those frames [m].
         opacity: mesh opacity in [0, 1] (None: the geoms' alpha; 1 is opaque).
+        face_ratio: fraction of each body's triangles sent (:func:`lod_meshes`; 1: the full
+            meshes). A tenth (``LOD_SCENE``) keeps a browser without a GPU responsive.
+        cast_shadow: the meshes cast shadows (costly in software WebGL).
+        material: viser's mesh material (``toon3`` shades in about half the time of
+            ``standard`` in software WebGL).
+        frame_style: ``axes`` (one viser frame node per site, :attr:`frame_nodes`) or
+            ``lines`` (all sites' axes as one line-segment node, :attr:`frame_lines`; cheap).
     """
 
     def __init__(
@@ -46,11 +57,15 @@ class ViserRobot:
         frames: tuple[str, ...] | list[str] = (),
         frame_length_m: float = 0.08,
         opacity: float | None = None,
+        face_ratio: float = 1.0,
+        cast_shadow: bool = True,
+        material: Literal["standard", "toon3", "toon5"] = "standard",
+        frame_style: Literal["axes", "lines"] = "axes",
     ) -> None:
         self.server = server
         self.model = model
         self.prefix = prefix.rstrip("/")
-        self.meshes: dict[int, BodyMesh] = body_meshes(model, group)
+        self.meshes: dict[int, BodyMesh] = lod_meshes(model, face_ratio, group=group)
         self.body_ids = np.fromiter(self.meshes, dtype=np.int64)  # (B,) bodies with a node
         self.site_ids = np.array([model.site(s).id for s in frames], dtype=np.int64)  # (S,)
         self._quat = np.empty(4)  # scratch for site_xmat -> wxyz
@@ -68,21 +83,31 @@ class ViserRobot:
                     opacity=opacity if opacity is not None else _alpha(m),
                     position=data0.xpos[i],
                     wxyz=data0.xquat[i],
+                    cast_shadow=cast_shadow,
+                    material=material,
                 )
                 for i, m in self.meshes.items()
             ]
             self._xpos_sent = data0.xpos[self.body_ids].copy()  # (B, 3) last poses sent
             self._xquat_sent = data0.xquat[self.body_ids].copy()  # (B, 4)
-            self.frame_nodes = [
-                server.scene.add_frame(
-                    f"{self.prefix}/frames/{model.site(int(s)).name}",
-                    axes_length=frame_length_m,
-                    axes_radius=0.06 * frame_length_m,
-                    position=data0.site_xpos[s],
-                    wxyz=self._site_wxyz(data0, int(s)),
+            self.frame_nodes: list[viser.FrameHandle] = []
+            self.frame_lines: AxesLines | None = None
+            if frame_style == "lines":
+                self.frame_lines = AxesLines(
+                    server, f"{self.prefix}/frames", frame_length_m, 0.06 * frame_length_m
                 )
-                for s in self.site_ids
-            ]
+                self._draw_frame_lines(data0)
+            else:
+                self.frame_nodes = [
+                    server.scene.add_frame(
+                        f"{self.prefix}/frames/{model.site(int(s)).name}",
+                        axes_length=frame_length_m,
+                        axes_radius=0.06 * frame_length_m,
+                        position=data0.site_xpos[s],
+                        wxyz=self._site_wxyz(data0, int(s)),
+                    )
+                    for s in self.site_ids
+                ]
 
     def __repr__(self) -> str:
         return (
@@ -93,6 +118,11 @@ class ViserRobot:
     def _site_wxyz(self, data: mujoco.MjData, site_id: int) -> np.ndarray:
         mujoco.mju_mat2Quat(self._quat, data.site_xmat[site_id])
         return self._quat.copy()
+
+    def _draw_frame_lines(self, data: mujoco.MjData) -> None:
+        if self.frame_lines is not None and len(self.site_ids):
+            R = data.site_xmat[self.site_ids].reshape(-1, 3, 3)
+            self.frame_lines.set_poses(data.site_xpos[self.site_ids], R)
 
     def update(self, data: mujoco.MjData) -> None:
         """Move every node to the poses in ``data``; kinematics must be fresh (``mj_kinematics``
@@ -108,9 +138,10 @@ class ViserRobot:
             for b in moved:
                 self.body_nodes[b].position = xpos[b]
                 self.body_nodes[b].wxyz = xquat[b]
-            for node, s in zip(self.frame_nodes, self.site_ids, strict=True):
+            for node, s in zip(self.frame_nodes, self.site_ids, strict=False):
                 node.position = data.site_xpos[s]
                 node.wxyz = self._site_wxyz(data, int(s))
+            self._draw_frame_lines(data)
         self._xpos_sent[moved] = xpos[moved]
         self._xquat_sent[moved] = xquat[moved]
 
@@ -118,11 +149,15 @@ class ViserRobot:
         """Show or hide every node."""
         for node in (*self.body_nodes, *self.frame_nodes):
             node.visible = visible
+        if self.frame_lines is not None and self.frame_lines.node is not None:
+            self.frame_lines.node.visible = visible
 
     def remove(self) -> None:
         """Remove every node from the scene."""
         for node in (*self.body_nodes, *self.frame_nodes):
             node.remove()
+        if self.frame_lines is not None:
+            self.frame_lines.remove()
         self.body_nodes, self.frame_nodes = [], []
 
 
