@@ -1,5 +1,8 @@
-"""Workbench responsiveness: median wall time of one constraint edit (refilter + redraw) on a
-41-candidate fan of the shipped R1 data, through a real tab (headless viser client).
+"""Workbench responsiveness on the server: median wall time of one constraint edit on a
+41-candidate fan of the shipped R1 data, through a real tab (headless viser client): the GUI's
+answer (refilter + counts, flushed) and the scene's redraw sent by the tab's painter (which
+waits 40 ms for the answer to go first). What the user sees in a browser is
+``bench_app_browser.py``.
 
 Run: ``.venv/bin/python benchmarks/bench_app.py [--json] [--edits 20]``.
 """
@@ -30,15 +33,17 @@ def main(json: bool = False, edits: int = 20, episode: int = 0) -> None:
             time.sleep(0.05)
         s = next(iter(wb.sessions.values()))
         s.load_episode(episode)
-        editor = s.add_constraint(default_keep_out_box(s.fan, "mild"))
+        editor = s.gui.editor(s.add_constraint(default_keep_out_box(s.fan, "mild")))
         x0 = editor.center.value[0]
-        times = []
+        times, sent = [], []
         for i in range(edits):
             c = list(editor.center.value)
             c[0] = x0 + (0.03 if i % 2 == 0 else 0.0)
             t0 = time.perf_counter()
             editor.center.value = tuple(c)
             times.append(time.perf_counter() - t0)
+            s.scene.painter.wait_idle()
+            sent.append(time.perf_counter() - t0)
         tab.close()
     finally:
         server.stop()
@@ -47,13 +52,15 @@ def main(json: bool = False, edits: int = 20, episode: int = 0) -> None:
         "edits": edits,
         "median_ms": 1e3 * float(np.median(times)),
         "max_ms": 1e3 * float(np.max(times)),
+        "scene_sent_median_ms": 1e3 * float(np.median(sent)),
     }
     if json:
         print(json_lib.dumps(out))
     else:
         print(
-            f"refilter + redraw, {out['candidates']} candidates: median {out['median_ms']:.2f} ms,"
-            f" max {out['max_ms']:.2f} ms over {edits} edits"
+            f"refilter + GUI answer, {out['candidates']} candidates: median "
+            f"{out['median_ms']:.2f} ms, max {out['max_ms']:.2f} ms; scene redraw sent after "
+            f"{out['scene_sent_median_ms']:.1f} ms (median) over {edits} edits"
         )
 
 

@@ -69,6 +69,32 @@ def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 6) -> tuple[np.n
     return verts.astype(np.float32), faces.astype(np.int32)
 
 
+def violation_mesh(
+    p_world: np.ndarray, violating: np.ndarray, radius_m: float, sides: int = 5
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """One mesh of tubes along the stretches of K curves (K, N, 3) [m] where a sample violates
+    (``violating``: (K, N)), each stretch from the sample before the first violating one to the
+    sample after the last; None when nothing violates. (A mesh, not line segments: in software
+    WebGL a few hundred fat-line segments cost tens of ms per frame, a mesh next to nothing.)"""
+    seg = violating[:, 1:] | violating[:, :-1]  # (K, N-1) segment n joins samples n, n+1
+    verts: list[np.ndarray] = []
+    faces: list[np.ndarray] = []
+    offset = 0
+    for k in np.flatnonzero(seg.any(axis=1)):
+        on = np.concatenate([[False], seg[k], [False]]).astype(np.int8)
+        starts = np.flatnonzero(np.diff(on) == 1)
+        ends = np.flatnonzero(np.diff(on) == -1)  # run of segments [start, end)
+        for a, b in zip(starts, ends, strict=True):
+            run = p_world[k, a : b + 1]
+            v, f = tube_mesh(run[simplify_polyline(run, CURVE_TOL_M)], radius_m, sides)
+            verts.append(v)
+            faces.append(f + offset)
+            offset += len(v)
+    if not verts:
+        return None
+    return np.concatenate(verts), np.concatenate(faces)
+
+
 def fan_styles(
     valid: np.ndarray, mask: np.ndarray, selected: int | None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -82,6 +108,28 @@ def fan_styles(
     if selected is not None and 0 <= selected < K:
         rgb[selected] = SELECTED_RGB
         opacity[selected] = 1.0
+    return rgb, opacity
+
+
+SAMPLE_RGB = (150, 60, 200)  # a sample that passes the filters
+SAMPLE_FAILED_RGB = (120, 20, 20)  # a sample that failed verification
+CHOSEN_RGB = (245, 170, 0)  # the sample the selector chose
+
+
+SAMPLE_STRUCK_RGB = (215, 215, 215)  # a sample struck out by a constraint (pale)
+
+
+def sample_styles(
+    feasible: np.ndarray, failed: np.ndarray, chosen: int | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Colours (K, 3) uint8 and opacities (K,) of sampled curves: passing the filters purple,
+    struck out pale grey and faint, failed verification dark red, the chosen one amber."""
+    rgb = np.where(feasible[:, None], SAMPLE_RGB, SAMPLE_STRUCK_RGB).astype(np.uint8)
+    opacity = np.where(feasible, 0.9, 0.3)
+    rgb[failed] = SAMPLE_FAILED_RGB
+    if chosen is not None and 0 <= chosen < len(feasible):
+        rgb[chosen] = CHOSEN_RGB
+        opacity[chosen] = 1.0
     return rgb, opacity
 
 
@@ -114,7 +162,9 @@ class FanView:
         self.sides = sides
         self.material: Literal["standard", "toon3", "toon5"] = material
         self.tubes: list[viser.MeshHandle] = []
-        self.violations: viser.LineSegmentsHandle | None = None
+        self.violations: viser.MeshHandle | None = None
+        self._p = np.zeros((0, 0, 3))  # (K, N, 3) the curves drawn
+        self._violating = np.zeros((0, 0), dtype=bool)
         self._pick: list[Callable[[int], None]] = []
         self._rgb = np.zeros((0, 3), dtype=np.uint8)
         self._opacity = np.zeros(0)
@@ -132,11 +182,16 @@ class FanView:
 
     def show(self, fan: Fan) -> None:
         """Replace the drawn fan by ``fan`` (sends its geometry once)."""
+        self.show_curves(fan.p_world_pelvis)
+
+    def show_curves(self, p_world_pelvis: np.ndarray) -> None:
+        """Replace the drawn curves by K pelvis curves (K, N, 3) [m] (geometry sent once)."""
         self.clear()
+        self._p = np.asarray(p_world_pelvis, dtype=float)
         scene = self.api.scene
         with self.api.atomic():
-            for k in range(len(fan)):
-                p = fan.p_world_pelvis[k]
+            for k in range(len(p_world_pelvis)):
+                p = p_world_pelvis[k]
                 v, f = tube_mesh(p[simplify_polyline(p, CURVE_TOL_M)], self.radius_m, self.sides)
                 tube = scene.add_mesh_simple(
                     f"{self.prefix}/curves/{k:02d}",
@@ -150,33 +205,44 @@ class FanView:
                 )
                 tube.on_click(self._clicked(k))
                 self.tubes.append(tube)
-        self._rgb = np.zeros((len(fan), 3), dtype=np.uint8)
-        self._opacity = np.full(len(fan), -1.0)
+        self._rgb = np.zeros((len(p_world_pelvis), 3), dtype=np.uint8)
+        self._opacity = np.full(len(p_world_pelvis), -1.0)
 
     def restyle(
-        self, rgb: np.ndarray, opacity: np.ndarray, violation_segs: np.ndarray | None = None
+        self, rgb: np.ndarray, opacity: np.ndarray, violating: np.ndarray | None = None
     ) -> None:
         """Set the curves' colours (K, 3) and opacities (K,), sending only those that changed,
-        and draw the violating segments (S, 2, 3) [m] in red."""
-        scene = self.api.scene
+        and draw in red where samples violate a constraint (``violating``: (K, N); None: none)."""
+        if len(rgb) != len(self.tubes):
+            raise ValueError(f"restyle: {len(rgb)} colours for {len(self.tubes)} curves")
         with self.api.atomic():
             for k, tube in enumerate(self.tubes):
                 if not np.array_equal(rgb[k], self._rgb[k]):
                     tube.color = (int(rgb[k, 0]), int(rgb[k, 1]), int(rgb[k, 2]))
                 if opacity[k] != self._opacity[k]:
                     tube.opacity = float(opacity[k])
-            if violation_segs is not None and len(violation_segs):
-                self.violations = scene.add_line_segments(
-                    f"{self.prefix}/violations",
-                    violation_segs,
-                    VIOLATION_RGB,
-                    thickness=2.5 * self.radius_m,
-                )
-            elif self.violations is not None:
-                self.violations.remove()
-                self.violations = None
+            self._draw_violations(violating)
         self._rgb = rgb.copy()
         self._opacity = opacity.copy()
+
+    def _draw_violations(self, violating: np.ndarray | None) -> None:
+        mask = np.zeros(self._p.shape[:2], dtype=bool) if violating is None else violating
+        if np.array_equal(mask, self._violating):
+            return  # unchanged: nothing to send
+        self._violating = mask.copy()
+        if self.violations is not None:
+            self.violations.remove()
+            self.violations = None
+        mesh = violation_mesh(self._p, mask, 1.6 * self.radius_m, self.sides)
+        if mesh is not None:
+            self.violations = self.api.scene.add_mesh_simple(
+                f"{self.prefix}/violations",
+                *mesh,
+                color=VIOLATION_RGB,
+                material=self.material,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
 
     def clear(self) -> None:
         """Remove every node of the fan."""
@@ -186,10 +252,15 @@ class FanView:
         if self.violations is not None:
             self.violations.remove()
             self.violations = None
+        self._violating = np.zeros((0, 0), dtype=bool)
 
 
 __all__ = [
+    "CHOSEN_RGB",
     "INVALID_RGB",
+    "SAMPLE_FAILED_RGB",
+    "SAMPLE_RGB",
+    "SAMPLE_STRUCK_RGB",
     "SELECTED_RGB",
     "STRUCK_RGB",
     "TOLERANCE_NAMES",
@@ -200,7 +271,9 @@ __all__ = [
     "FanView",
     "default_keep_out_box",
     "fan_styles",
+    "sample_styles",
     "tolerance_index",
     "tube_mesh",
+    "violation_mesh",
     "violation_segments",
 ]

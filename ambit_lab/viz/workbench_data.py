@@ -1,5 +1,6 @@
 """What the workbench computes, shared by all tabs: the dataset's episodes and fans (read-only,
-cached), live oracle episodes for new tasks, fresh rollouts, and the plotted series.
+cached), the samplers of checkpoints (cached), live oracle episodes for new tasks, fresh
+rollouts, and the plotted series.
 
 Every call that touches the robot's pinocchio data holds :attr:`WorkbenchData.lock`, so tabs
 that compute at the same time do not corrupt each other's kinematics.
@@ -17,6 +18,7 @@ import numpy as np
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.rollout import rollout
 from ambit_lab.control.strategy import Strategy
+from ambit_lab.learn.sampler import Sampler
 from ambit_lab.model import Robot
 from ambit_lab.oracle.candidates import CandidateCfg
 from ambit_lab.oracle.dataset import done_episodes, read_episode, read_manifest
@@ -59,6 +61,7 @@ class WorkbenchData:
             self._paths = done_episodes(self.data_dir)
         self._episodes: dict[int, EpisodeResult] = {}
         self._fans: dict[int, Fan] = {}
+        self._samplers: dict[str, Sampler] = {}
         self.q_home = robot.q_home.copy()
         with self.lock:
             self.support_polygon_xy = robot.support_polygon(self.q_home)  # (P, 2) [m]
@@ -84,6 +87,15 @@ class WorkbenchData:
             if i not in self._fans:
                 self._fans[i] = Fan.from_episode(ep)
             return self._fans[i]
+
+    def sampler(self, ckpt: str | Path) -> Sampler:
+        """The sampler of a checkpoint (loaded once, shared by the tabs; checked to be for this
+        server's robot)."""
+        key = str(Path(ckpt).expanduser().resolve())
+        with self._cache_lock:
+            if key not in self._samplers:
+                self._samplers[key] = Sampler.from_path(key, robot=self.robot.name)
+            return self._samplers[key]
 
     def episode_label(self, i: int) -> str:
         """``"ep 000003 forward_reach 17/41"`` (loose-valid / total)."""

@@ -16,19 +16,10 @@ import pytest
 
 from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
+from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS
 
-CHROMIUM = Path("/usr/bin/chromium")
 SHOTS = Path(__file__).resolve().parents[2] / "results" / "app"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+ARGS = list(CHROMIUM_ARGS)
 EPISODE = 18  # traversal: 35 of 41 candidates valid at mild
 
 
@@ -120,6 +111,57 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
             _wait_text(other, r"no constraints: survive: \d+", 60.0)
             assert int(_wait_text(page, r"survive: (\d+) valid").group(1)) == expected
             assert len(workbench.sessions) >= 2
-            assert session.state.episode == EPISODE and len(session.state.constraints) == 1
+            assert session.state.episode_index == EPISODE and len(session.state.constraints) == 1
+            assert session.state.counts.surviving == expected
+        finally:
+            browser.close()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not CHROMIUM.exists(), reason="needs Debian's chromium: apt-get install chromium"
+)
+def test_samples_in_chromium(workbench: Any) -> None:
+    """Sample 16 in the page: the page shows 16 drawn, the count the library draws; a keep-out
+    box added in the page leaves the number of samples that ConstraintSet.filter keeps, shown
+    on the page and held in the tab's state. Screenshots 05 and 06."""
+    playwright = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    url = f"http://127.0.0.1:{workbench.server.get_port()}"
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1200, "height": 760})
+            before = set(workbench.sessions)
+            page.goto(url)
+            _wait_text(page, r"no constraints: survive: \d+", 60.0)
+            (key,) = set(workbench.sessions) - before
+            tab = workbench.sessions[key]
+            page.get_by_role("button", name="Sample").click()
+            _wait_text(page, r"drawn: 16 samples \(run 1\)", 60.0)
+            assert tab.wait_idle(60.0)
+            sp = tab.state.sample
+            lib = tab.sampling.selector(sp.ckpt, 16).candidates(
+                tab.state.task, 0.0, tab.data.q_home, None, sp.seed
+            )
+            assert sp.n_drawn == len(lib) == 16
+            np.testing.assert_allclose(sp.result.candidates.z_dev, lib.z_dev)
+            _wait_text(page, r"16 pass the filters")
+            page.get_by_text("pass the filters").scroll_into_view_if_needed()
+            time.sleep(1.0)
+            page.screenshot(path=str(SHOTS / "05_samples.png"))
+
+            box = default_keep_out_box(tab.state.fan, tab.state.tolerance)
+            expected = int(ConstraintSet((box,)).filter(lib.strategies).sum())
+            assert 0 < expected < 16
+            page.get_by_role("button", name="Add keep-out box").click()
+            _wait_text(page, rf"\b{expected} pass the filters \(1 constraint")
+            assert tab.state.sample.n_feasible == expected
+            assert tab.wait_idle(60.0)
+            assert tab.state.sample.result.selection.counts["survivors"] == expected
+            _wait_text(page, r"chosen: (#\d+|none)")
+            page.get_by_text("pass the filters").scroll_into_view_if_needed()
+            time.sleep(1.0)
+            page.screenshot(path=str(SHOTS / "06_samples_keep_out_box.png"))
         finally:
             browser.close()

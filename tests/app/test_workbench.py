@@ -25,9 +25,12 @@ from ambit_lab.viz.workbench_state import StateError, WorkbenchState
 
 
 def _survive(session: Any) -> int:
-    m = re.search(r"survive: (\d+)", session.counts_md.content)
-    assert m is not None, session.counts_md.content
-    return int(m.group(1))
+    """The surviving count from the tab's state (the data the GUI shows); the panel's line
+    says the same number."""
+    counts = session.state.counts
+    assert counts is not None
+    assert f"survive: {counts.surviving}" in session.gui.counts_md.content
+    return int(counts.surviving)
 
 
 def _library_survivors(session: Any, cs: ConstraintSet) -> int:
@@ -67,17 +70,18 @@ def test_refilter_count_equals_library(open_tab: Callable[[], Any]) -> None:
     s.load_episode(18)
     n_valid = int(s.fan.valid[:, tolerance_index("mild")].sum())
     assert _survive(s) == n_valid
-    assert f"{n_valid} valid / {len(s.fan)}" in s.counts_md.content
-    s.add_box_btn.value = True  # a click
+    assert s.state.counts.valid == n_valid and s.state.counts.total == len(s.fan)
+    assert f"{n_valid} valid / {len(s.fan)}" in s.gui.counts_md.content
+    s.gui.add_box_btn.value = True  # a click
     box = default_keep_out_box(s.fan, "mild")
     expected = _library_survivors(s, ConstraintSet((box,)))
     assert 0 < expected < n_valid  # the default box cuts across the fan
     assert _survive(s) == expected
-    for button in (s.add_torso_btn, s.add_waist_btn, s.add_lean_btn):
+    for button in (s.gui.add_torso_btn, s.gui.add_waist_btn, s.gui.add_lean_btn):
         button.value = True
         assert _survive(s) == _library_survivors(s, s.state.constraints)
     assert len(s.state.constraints) == 4
-    s.clear_btn.value = True
+    s.gui.clear_btn.value = True
     assert _survive(s) == n_valid
 
 
@@ -88,13 +92,14 @@ def test_two_tabs_keep_separate_state(open_tab: Callable[[], Any]) -> None:
     assert a is not b and a.state is not b.state
     a.load_episode(5)
     a.select(4)
-    a.add_box_btn.value = True
-    assert b.state.episode == 0
-    assert len(b.state.constraints) == 0 and "no constraints" in b.counts_md.content
+    a.gui.add_box_btn.value = True
+    assert b.state.episode_index == 0
+    assert len(b.state.constraints) == 0 and "no constraints" in b.gui.counts_md.content
     b.load_episode(11)
     b.select(2)
-    assert (a.state.episode, a.state.selected, len(a.state.constraints)) == (5, 4, 1)
-    assert (b.state.episode, b.state.selected) == (11, 2)
+    assert (a.state.episode_index, a.state.selected, len(a.state.constraints)) == (5, 4, 1)
+    assert (b.state.episode_index, b.state.selected) == (11, 2)
+    assert a.state.counts is not b.state.counts and a.state.counts != b.state.counts
 
 
 def test_save_and_load_restore_the_tab(open_tab: Callable[[], Any], tmp_path: Path) -> None:
@@ -102,11 +107,11 @@ def test_save_and_load_restore_the_tab(open_tab: Callable[[], Any], tmp_path: Pa
     constraints, selection and the surviving count."""
     a = open_tab()
     a.load_episode(16)
-    a.tol_dd.value = "loose"
-    a.add_box_btn.value = True
+    a.gui.tol_dd.value = "loose"
+    a.gui.add_box_btn.value = True
     a.select(6)
-    a.state_txt.value = str(tmp_path / "state.json")
-    a.save_btn.value = True
+    a.gui.state_txt.value = str(tmp_path / "state.json")
+    a.gui.save_btn.value = True
     b = open_tab()
     b.load_state(tmp_path / "state.json")
     assert b.state.to_dict() | {"playback_t_s": 0} == a.state.to_dict() | {"playback_t_s": 0}
@@ -117,37 +122,92 @@ def test_play_advances_time(open_tab: Callable[[], Any]) -> None:
     """Play advances the playback time and moves the robot; Pause stops it."""
     s = open_tab()
     s.load_episode(7)
-    s.time_slider.value = 0.0
-    pelvis0 = np.array(s.robot.body_nodes[0].position)
-    s.play_btn.value = True
+    s.gui.time_slider.value = 0.0
+    assert s.wait_idle()
+    pelvis0 = np.array(s.scene.robot.body_nodes[0].position)
+    s.gui.play_btn.value = True
     time.sleep(0.6)
-    s.pause_btn.value = True
-    t = s.time_slider.value
-    assert t > 0.2
-    assert re.search(r"t = (\d+\.\d+) s", s.time_txt.value) is not None
+    s.gui.pause_btn.value = True
+    t = s.state.playback_t_s
+    assert t > 0.2 and s.gui.time_slider.value == pytest.approx(t)
+    assert re.search(r"t = (\d+\.\d+) s", s.gui.time_txt.value) is not None
     time.sleep(0.2)
-    assert s.time_slider.value == t
-    assert not np.allclose(np.array(s.robot.body_nodes[0].position), pelvis0, atol=1e-6)
+    assert s.state.playback_t_s == t
+    assert s.wait_idle()
+    assert not np.allclose(np.array(s.scene.robot.body_nodes[0].position), pelvis0, atol=1e-6)
 
 
 def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
     """Moving the keep-out box back and forth across a 41-candidate fan (each edit strikes out
-    or restores many curves) refilters and redraws in a median of under 100 ms."""
+    or restores many curves) refilters, answers in the GUI and has sent the redrawn fan (the
+    painter's batch, which waits 40 ms for the GUI's answer to go first) in a median of under
+    100 ms."""
     s = open_tab()
     s.load_episode(0)
     assert len(s.fan) == 41
-    editor = s.add_constraint(default_keep_out_box(s.fan, "mild"))
+    editor = s.gui.editor(s.add_constraint(default_keep_out_box(s.fan, "mild")))
+    assert s.wait_idle()
     x0 = editor.center.value[0]
-    times, counts = [], set()
+    times, answer_times, counts = [], [], set()
     for i in range(20):
         c = list(editor.center.value)
         c[0] = x0 + (0.03 if i % 2 == 0 else 0.0)
         t0 = time.perf_counter()
         editor.center.value = tuple(c)  # fires the refilter + redraw, as a drag does
+        answer_times.append(time.perf_counter() - t0)
+        assert s.scene.painter.wait_idle()
         times.append(time.perf_counter() - t0)
         counts.add(_survive(s))
     median_ms = 1e3 * float(np.median(times))
-    print(f"refilter + redraw, 41 candidates: median {median_ms:.2f} ms over 20 edits")
+    answer_ms = 1e3 * float(np.median(answer_times))
+    print(
+        f"refilter + redraw, 41 candidates: median {median_ms:.2f} ms (GUI answer "
+        f"{answer_ms:.2f} ms) over 20 edits"
+    )
     assert len(counts) == 2  # the edits did change the fan
     assert median_ms < 100.0
-    assert math.isfinite(s.last_refilter_s)
+    assert math.isfinite(s.state.last_refilter_s)
+
+
+def test_sample_draws_k_strategies_and_runs_the_selector(open_tab: Callable[[], Any]) -> None:
+    """A click on "Sample" with K = 16 draws the 16 strategies the library draws for that seed
+    (state, scene and panel agree), runs the selector's stages on them and highlights the
+    chosen one; the heavy work runs on the tab's job thread."""
+    s = open_tab()
+    s.load_episode(18)
+    s.gui.k_num.value = 16
+    s.gui.sample_seed.value = 5
+    s.gui.sample_btn.value = True  # a click: returns before the draw is done
+    assert s.wait_idle(60.0)
+    sp = s.state.sample
+    assert sp.n_drawn == 16 and sp.drawn and sp.error == ""
+    lib = s.sampling.selector(sp.ckpt, 16).candidates(s.state.task, 0.0, s.data.q_home, None, 5)
+    np.testing.assert_allclose(sp.result.candidates.z_dev, lib.z_dev)
+    assert len(s.scene.sample_view.tubes) == 16
+    assert "drawn: 16 samples (run 1)" in s.gui.sample_md.content.replace("**", "")
+    sel = sp.result.selection
+    assert sel is not None and sel.counts["candidates"] == 16
+    if sel.index is not None:
+        assert f"chosen: #{sel.index}" in s.gui.stages_md.content
+
+
+def test_keep_out_box_refilters_the_samples_to_the_library_count(
+    open_tab: Callable[[], Any],
+) -> None:
+    """With 16 samples drawn, adding the default keep-out box leaves exactly the samples that
+    ConstraintSet.filter keeps (at once, as data), and the re-run selection agrees;
+    clearing restores all 16."""
+    s = open_tab()
+    s.load_episode(18)
+    s.sample()
+    assert s.wait_idle(60.0)
+    strategies = s.state.sample.result.candidates.strategies
+    s.gui.add_box_btn.value = True
+    expected = int(s.state.constraints.filter(strategies).sum())
+    assert 0 < expected < 16
+    assert s.state.sample.n_feasible == expected  # before any background work
+    assert s.wait_idle(60.0)
+    assert s.state.sample.result.selection.counts["survivors"] == expected
+    assert f"{expected} pass the filters" in s.gui.sample_md.content.replace("**", "")
+    s.gui.clear_btn.value = True
+    assert s.state.sample.n_feasible == 16

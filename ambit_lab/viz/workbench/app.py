@@ -1,0 +1,60 @@
+"""Serving the workbench: one :class:`~ambit_lab.viz.workbench.tab.Tab` per connected browser
+tab, sharing the data (:class:`~ambit_lab.viz.workbench_data.WorkbenchData`), not the state."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import viser
+
+from ambit_lab.model import Robot
+from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.tab import Tab
+from ambit_lab.viz.workbench_data import WorkbenchData
+
+
+@dataclass
+class Workbench:
+    """What :func:`setup` built: the server, the shared data, one :class:`Tab` per client id.
+
+    Attributes:
+        on_session: called with each new tab (tests, scripts).
+    """
+
+    server: viser.ViserServer
+    data: WorkbenchData
+    cfg: WorkbenchCfg
+    sessions: dict[int, Tab] = field(default_factory=dict)
+    on_session: list[Callable[[Tab], None]] = field(default_factory=list)
+
+
+def setup(
+    server: viser.ViserServer,
+    robot: Robot,
+    data: str | Path | None,
+    cfg: WorkbenchCfg | None = None,
+) -> Workbench:
+    """Serve the workbench on ``server``: each connecting tab gets its own :class:`Tab`."""
+    cfg = cfg or WorkbenchCfg()
+    wb = Workbench(server, WorkbenchData(robot, data), cfg)
+    server.gui.configure_theme(control_width="large")
+
+    @server.on_client_connect
+    def _(client: viser.ClientHandle) -> None:
+        tab = Tab(client, wb.data, cfg)
+        wb.sessions[client.client_id] = tab
+        for cb in wb.on_session:
+            cb(tab)
+
+    @server.on_client_disconnect
+    def _(client: viser.ClientHandle) -> None:
+        tab = wb.sessions.pop(client.client_id, None)
+        if tab is not None:
+            tab.close()
+
+    return wb
+
+
+__all__ = ["Workbench", "setup"]

@@ -1,0 +1,38 @@
+"""The workbench's configuration: how the scene is drawn, where the sampler comes from."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from ambit_lab.provenance import REPO
+from ambit_lab.viz.mesh_lod import LOD_SCENE
+
+DEFAULT_CKPT = REPO / "data" / "models" / "r1_cvae.pt"  # the shipped R1 CVAE
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorkbenchCfg:
+    """How the workbench draws and samples.
+
+    Attributes:
+        face_ratio: fraction of the robot's triangles sent to the browser (1: full meshes).
+        shadows: shadow casting by the default lights and the robot (costly without a GPU).
+        material: the robot meshes' material (``toon3`` renders in about half the time of
+            ``standard`` in software WebGL).
+        scene_delay_s: scene updates go out this long after the GUI's answer [s] (see
+            :class:`~ambit_lab.viz.workbench.worker.ScenePainter`).
+        ckpt: the Sample panel's default checkpoint.
+        k: the Sample panel's default sample count.
+    """
+
+    face_ratio: float = LOD_SCENE
+    shadows: bool = False
+    material: Literal["standard", "toon3", "toon5"] = "toon3"
+    scene_delay_s: float = 0.04
+    ckpt: Path = DEFAULT_CKPT
+    k: int = 16
+
+
+__all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]

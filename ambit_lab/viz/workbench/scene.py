@@ -1,0 +1,262 @@
+"""The 3-D scene of one workbench tab (:class:`TabScene`): floor, support polygon, the robot at
+the playback time, the task's hand paths, the oracle fan, the sampled strategies, ghosts and
+the constraint shapes.
+
+Every update after construction goes through the tab's :class:`ScenePainter` (sent shortly
+after the GUI's answer, latest per kind) and receives plain data computed by the caller, so
+the painter thread never reads the tab's state while the GUI thread writes it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import viser
+
+from ambit_lab.model import Robot
+from ambit_lab.planner import Constraint, PelvisKeepOutBox, TorsoObstacle
+from ambit_lab.planner.fan import Fan
+from ambit_lab.viz.fan import FanView
+from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments
+from ambit_lab.viz.viser_robot import ViserRobot
+from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.worker import ScenePainter
+
+Api = viser.ViserServer | viser.ClientHandle
+BOX_RGB = (220, 40, 40)
+TORSO_RGB = (200, 60, 200)
+#: Sampled curves are thin 4-sided tubes: in software WebGL 16 such tubes cost nothing
+#: measurable per frame, while the same curves as one line-segment node (1856 fat-line
+#: segments) added about 75 ms to every frame.
+SAMPLE_RADIUS_M = 0.0018  # [m]
+
+
+def wxyz_yaw(yaw_deg: float) -> tuple[float, float, float, float]:
+    """Quaternion (w, x, y, z) of a rotation by ``yaw_deg`` about z."""
+    h = 0.5 * math.radians(yaw_deg)
+    return (math.cos(h), 0.0, 0.0, math.sin(h))
+
+
+@dataclass
+class _Shape:
+    """The scene nodes of one constraint."""
+
+    nodes: list[viser.SceneNodeHandle]
+    gizmo: viser.TransformControlsHandle | None = None
+    box: viser.BoxHandle | None = None
+
+
+class TabScene:
+    """The scene of one tab.
+
+    Args:
+        api: the tab's client handle (or a server, in tests).
+        robot: the robot.
+        support_polygon_xy: (P, 2) support polygon at home [m].
+        cfg: how to draw.
+        on_box_moved: called with (label, centre (3,)) when a keep-out box's gizmo is dragged.
+    """
+
+    def __init__(
+        self,
+        api: Api,
+        robot: Robot,
+        support_polygon_xy: np.ndarray,
+        cfg: WorkbenchCfg,
+        on_box_moved: Callable[[str, tuple[float, float, float]], None],
+    ) -> None:
+        self.api = api
+        self.robot_model = robot
+        self.cfg = cfg
+        self.on_box_moved = on_box_moved
+        self.painter = ScenePainter(api, cfg.scene_delay_s)
+        scene = api.scene
+        scene.configure_default_lights(cast_shadow=cfg.shadows)
+        scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.1)
+        scene.add_line_segments(
+            "/support_polygon",
+            support_polygon_segments(support_polygon_xy),
+            (20, 20, 20),
+            thickness=0.004,
+        )
+        self._mj = robot.mj_data()  # the painter's own kinematics scratch
+        # translucent, so the pelvis curves inside the body stay visible
+        self.robot = ViserRobot(
+            api,
+            robot.mj_model,
+            self._mj,
+            frames=robot.cfg.hand_frames,
+            opacity=0.45,
+            face_ratio=cfg.face_ratio,
+            cast_shadow=cfg.shadows,
+            material=cfg.material,
+            frame_style="lines",
+        )
+        self.task_view = TaskView(api)
+        self.fan_view = FanView(api)
+        self.sample_view = FanView(api, prefix="/samples", radius_m=SAMPLE_RADIUS_M, sides=4)
+        self.ghosts = GhostRobots(api, robot.mj_model)
+        self._ghost_mj: list[mujoco.MjData] = []
+        self._shapes: dict[str, _Shape] = {}
+        if isinstance(api, viser.ClientHandle):
+            api.camera.position = (1.0, -0.9, 1.05)
+            api.camera.look_at = (0.05, 0.0, 0.62)
+
+    def __repr__(self) -> str:
+        return f"TabScene(robot={self.robot_model.name!r}, shapes={sorted(self._shapes)})"
+
+    # -- robot, task, ghosts -------------------------------------------------------------------
+    def pose_robot(self, qpos: np.ndarray) -> None:
+        """Show the robot at MuJoCo ``qpos``."""
+        qpos = np.array(qpos, dtype=float)
+
+        def paint() -> None:
+            self._mj.qpos[:] = qpos
+            mujoco.mj_kinematics(self.robot_model.mj_model, self._mj)
+            self.robot.update(self._mj)
+
+        self.painter.submit("robot", paint)
+
+    def show_task(self, T_world_hand: np.ndarray) -> None:
+        """Draw the hand targets (n, 2, 4, 4)."""
+        T = np.array(T_world_hand)
+        self.painter.submit("task", lambda: self.task_view.show(T))
+
+    def set_ghosts(self, qpos: list[np.ndarray]) -> None:
+        """One ghost per MuJoCo configuration; an empty list removes them."""
+        qs = [np.array(q, dtype=float) for q in qpos]
+        model = self.robot_model.mj_model
+
+        def paint() -> None:
+            while len(self._ghost_mj) < len(qs):
+                self._ghost_mj.append(mujoco.MjData(model))
+            for d, q in zip(self._ghost_mj, qs, strict=False):
+                d.qpos[:] = q
+                mujoco.mj_kinematics(model, d)
+            self.ghosts.set_poses(self._ghost_mj[: len(qs)])
+
+        self.painter.submit("ghosts", paint)
+
+    # -- fans ----------------------------------------------------------------------------------
+    def show_fan(self, fan: Fan) -> None:
+        """Replace the oracle fan's curves (geometry sent once per episode)."""
+        self.painter.submit("fan", lambda: self.fan_view.show(fan))
+
+    def style_fan(self, rgb: np.ndarray, opacity: np.ndarray, segments: np.ndarray | None) -> None:
+        """Colours (K, 3), opacities (K,) and violating segments (S, 2, 3) of the oracle fan."""
+        rgb, opacity = rgb.copy(), opacity.copy()
+        self.painter.submit("fan_style", lambda: self.fan_view.restyle(rgb, opacity, segments))
+
+    def show_samples(
+        self,
+        p_world_pelvis: np.ndarray | None,
+        style: tuple[np.ndarray, np.ndarray] | None = None,
+        after: Callable[[], None] | None = None,
+    ) -> None:
+        """Replace the sampled curves (K, N, 3) [m] (None: remove them), styled (colours
+        (K, 3), opacities (K,));
+        ``after`` runs on the painter thread in the same batch (the "drawn" note). Sent at
+        once: the GUI's answer to "Sample" left long before."""
+
+        def paint() -> None:
+            if p_world_pelvis is None:
+                self.sample_view.clear()
+            else:
+                self.sample_view.show_curves(p_world_pelvis)
+                if style is not None:
+                    self.sample_view.restyle(*style)
+            if after is not None:
+                after()  # in the same batch: applied with the curves, in one frame
+
+        self.painter.submit("samples", paint, urgent=p_world_pelvis is not None)
+
+    def style_samples(self, rgb: np.ndarray, opacity: np.ndarray) -> None:
+        """Colours (K, 3) and opacities (K,) of the sampled curves."""
+        rgb, opacity = rgb.copy(), opacity.copy()
+        self.painter.submit("sample_style", lambda: self.sample_view.restyle(rgb, opacity))
+
+    # -- constraints ---------------------------------------------------------------------------
+    def show_constraints(self, items: list[tuple[str, Constraint]], p_home: np.ndarray) -> None:
+        """Draw the constraints (label, constraint): keep-out boxes with a translation gizmo,
+        torso caps as plates; others have no shape. Shapes of labels not listed are removed."""
+        items = list(items)
+        xy = (float(p_home[0]), float(p_home[1]))
+        self.painter.submit("constraints", lambda: self._paint_constraints(items, xy))
+
+    def _paint_constraints(
+        self, items: list[tuple[str, Constraint]], xy: tuple[float, float]
+    ) -> None:
+        labels = {label for label, _ in items}
+        for label in list(self._shapes):
+            if label not in labels:
+                for node in self._shapes.pop(label).nodes:
+                    node.remove()
+        scene = self.api.scene
+        for label, c in items:
+            root = f"/constraints/{label.replace(' ', '_')}"
+            shape = self._shapes.get(label)
+            if isinstance(c, PelvisKeepOutBox):
+                if shape is None:
+                    gizmo = scene.add_transform_controls(
+                        f"{root}/gizmo",
+                        scale=0.25,
+                        disable_rotations=True,
+                        position=np.asarray(c.center_m),
+                    )
+                    box = scene.add_box(
+                        f"{root}/gizmo/box",
+                        color=BOX_RGB,
+                        dimensions=np.asarray(c.size_m),
+                        opacity=0.25,
+                        wxyz=wxyz_yaw(c.yaw_deg),
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                    gizmo.on_update(self._dragged(label))
+                    self._shapes[label] = _Shape([box, gizmo], gizmo, box)
+                else:
+                    assert shape.gizmo is not None and shape.box is not None
+                    if not np.allclose(shape.gizmo.position, c.center_m, atol=1e-9):
+                        shape.gizmo.position = np.asarray(c.center_m)
+                    shape.box.dimensions = (c.size_m[0], c.size_m[1], c.size_m[2])
+                    shape.box.wxyz = wxyz_yaw(c.yaw_deg)
+            elif isinstance(c, TorsoObstacle):
+                position = (xy[0], xy[1], c.z_max_m + 0.002)
+                if shape is None:
+                    plate = scene.add_box(
+                        f"{root}/plate",
+                        color=TORSO_RGB,
+                        dimensions=(0.8, 0.8, 0.004),
+                        opacity=0.3,
+                        position=position,
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                    self._shapes[label] = _Shape([plate])
+                else:
+                    shape.nodes[0].position = position
+            elif shape is None:
+                self._shapes[label] = _Shape([])
+
+    def _dragged(self, label: str) -> Callable[[viser.TransformControlsEvent], None]:
+        def callback(event: viser.TransformControlsEvent) -> None:
+            p = event.target.position
+            self.on_box_moved(label, (float(p[0]), float(p[1]), float(p[2])))
+
+        return callback
+
+    def box_gizmo(self, label: str) -> viser.TransformControlsHandle | None:
+        """The gizmo of a keep-out box (None: not drawn yet)."""
+        shape = self._shapes.get(label)
+        return None if shape is None else shape.gizmo
+
+    def close(self) -> None:
+        """Stop the painter (the client's nodes go with the client)."""
+        self.painter.close()
+
+
+__all__ = ["TabScene", "wxyz_yaw"]

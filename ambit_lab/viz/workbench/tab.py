@@ -1,0 +1,578 @@
+"""One workbench tab (:class:`Tab`): its state, GUI, scene, playback clock and background jobs,
+and the actions the GUI calls.
+
+An action writes :attr:`Tab.state` (the source of truth), shows the changed parts in the GUI,
+flushes those messages, then hands the scene its drawing (sent a moment later by the painter,
+so the GUI's answer is not held back by a render frame). Heavy work (sampling and selection)
+runs on the tab's job thread; viser runs callbacks on its thread pool, so every action holds
+:attr:`Tab.lock`.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from ambit_lab.oracle.episode import EpisodeResult
+from ambit_lab.planner import (
+    Constraint,
+    ConstraintError,
+    ConstraintSet,
+    PelvisKeepOutBox,
+    TorsoObstacle,
+)
+from ambit_lab.planner.fan import (
+    Fan,
+    default_keep_out_box,
+    tolerance_index,
+)
+from ambit_lab.tasks import Task, load_task_file, read_shard, task_from_dict, task_to_dict
+from ambit_lab.viz.fan import fan_styles, sample_styles
+from ambit_lab.viz.playback import Execution, execution_figure
+from ambit_lab.viz.rerun_rollout import export_rollout_rrd
+from ambit_lab.viz.workbench.clock import PlaybackClock
+from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.gui import TabGui
+from ambit_lab.viz.workbench.sampling import SamplePlanner, feasible_samples
+from ambit_lab.viz.workbench.scene import TabScene
+from ambit_lab.viz.workbench.state import SampleState, TabState
+from ambit_lab.viz.workbench.worker import KeyedWorker
+from ambit_lab.viz.workbench_data import WorkbenchData
+from ambit_lab.viz.workbench_state import StateError, WorkbenchState
+
+Api = viser.ViserServer | viser.ClientHandle
+
+
+class Tab:
+    """One browser tab of the workbench (``api``: its client handle; a server in tests)."""
+
+    def __init__(self, api: Api, data: WorkbenchData, cfg: WorkbenchCfg | None = None) -> None:
+        self.api = api
+        self.data = data
+        self.cfg = cfg or WorkbenchCfg()
+        self.lock = threading.RLock()
+        self.closed = False
+        rob = data.robot
+        self.state = TabState(
+            saved=WorkbenchState(
+                robot=rob.name, data_dir=str(data.data_dir) if data.data_dir else None
+            ),
+            sample=SampleState(ckpt=str(self.cfg.ckpt), k=self.cfg.k),
+        )
+        indices = data.episode_indices
+        labels = [data.episode_label(i) for i in indices]
+        self._label_to_episode = dict(zip(labels, indices, strict=True))
+        self.scene = TabScene(api, rob, data.support_polygon_xy, self.cfg, self.move_box)
+        self.gui = TabGui(api, self, labels)
+        self.jobs = KeyedWorker("tab-jobs")
+        self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
+        self.clock = PlaybackClock(self._tick, lambda: self.state.playing)
+        if indices:
+            self.load_episode(indices[0])
+        self.jobs.submit("warm", self._warm_sampler)
+
+    def __repr__(self) -> str:
+        st = self.state
+        return (
+            f"Tab(episode={st.episode_index}, tolerance={st.tolerance!r}, "
+            f"constraints={len(st.constraints)}, samples={st.sample.n_drawn})"
+        )
+
+    @property
+    def fan(self) -> Fan | None:
+        return self.state.fan
+
+    def wait_idle(self, timeout_s: float = 30.0) -> bool:
+        """Block until the tab's jobs and scene updates are done (tests, scripts)."""
+        deadline = time.monotonic() + timeout_s
+        ok = self.jobs.wait_idle(timeout_s)
+        return ok and self.scene.painter.wait_idle(max(0.0, deadline - time.monotonic()))
+
+    # -- task and episode ----------------------------------------------------------------------
+    def load_episode_label(self, label: str) -> None:
+        i = self._label_to_episode.get(label)
+        if i is not None and i != self.state.episode_index:
+            self.load_episode(i)
+
+    def load_episode(self, i: int) -> None:
+        """Show dataset episode ``i``: its task, its fan, the first surviving candidate."""
+        ep = self.data.episode(i)
+        with self.lock:
+            self.state.saved.episode, self.state.saved.task = i, None
+            self._show_episode(ep, self.data.fan(i), self.data.task_of(ep))
+            label = next(k for k, v in self._label_to_episode.items() if v == i)
+            self.gui.show_task(self.state, label)
+
+    def _show_episode(self, ep: EpisodeResult, fan: Fan, task: Task) -> None:
+        st = self.state
+        st.episode, st.fan, st.task = ep, fan, task
+        st.saved.ghosts = []
+        st.sample.result, st.sample.feasible = None, np.zeros(0, dtype=bool)
+        self._refilter()
+        valid = fan.valid[:, tolerance_index(st.tolerance)]
+        ok = np.flatnonzero(valid & st.mask)
+        self.gui.show_task(st, None)
+        self.gui.show_counts(st)
+        self.gui.show_samples(st)
+        self.scene.show_task(self.data.hand_targets(task))
+        self.scene.show_fan(fan)
+        self.scene.show_samples(None)
+        self.scene.set_ghosts([])
+        self.select(int(ok[0]) if len(ok) else 0)
+
+    def generate_new(self, task: Task | None = None) -> None:
+        """Run the oracle live on a new task (the form's family and seed), with a progress bar."""
+        st = self.state
+        seed = int(st.forms.seed)
+        task = task or self.data.new_task(st.forms.family, seed)
+        st.progress = 0.0
+        st.notes["task"] = f"generating `{task.task_id}` ..."
+        self.gui.show_progress(st)
+        self.gui.show_note(st, "task")
+
+        def progress(x: float) -> None:
+            st.progress = x
+            self.gui.show_progress(st)
+
+        try:
+            ep = self.data.generate(task, seed, quick=st.forms.quick, progress=progress)
+        finally:
+            st.progress = None
+            self.gui.show_progress(st)
+        with self.lock:
+            st.saved.episode, st.saved.task, st.saved.task_seed = None, task_to_dict(task), seed
+            self._show_episode(ep, Fan.from_episode(ep), task)
+
+    def load_source(self) -> None:
+        """A task from a shard folder (the form's episode index) or a task file, generated live."""
+        path = Path(self.state.forms.source)
+        try:
+            task = (
+                read_shard(path).task(int(self.state.forms.source_index))
+                if path.is_dir()
+                else load_task_file(path)
+            )
+        except Exception as err:  # shown to the user, not raised into viser's thread pool
+            self.state.notes["task"] = f"cannot load `{path}`: {err}"
+            self.gui.show_note(self.state, "task")
+            return
+        self.generate_new(task)
+
+    # -- fan, selection, ghosts ----------------------------------------------------------------
+    def set_tolerance(self, tolerance: str) -> None:
+        with self.lock:
+            if tolerance == self.state.tolerance:
+                return
+            self.state.saved.tolerance = tolerance
+            self._refilter()
+            self._answer_counts()
+            self._show_execution()
+
+    def select(self, k: int) -> None:
+        """Select candidate k: highlight its curve, show its stored execution."""
+        with self.lock:
+            st = self.state
+            if st.fan is None or st.episode is None:
+                return
+            st.saved.selected = k
+            st.execution = Execution.from_episode(st.episode, k)
+            self.gui.show_selection(st)
+            self._show_execution()
+            self._style_fan()
+            self.seek(st.playback_t_s)  # the time display, the robot at that time
+
+    def add_ghost(self) -> None:
+        st = self.state
+        if st.selected is not None and st.selected not in st.ghosts:
+            self.set_ghosts([*st.ghosts, st.selected])
+
+    def ghost_representatives(self) -> None:
+        fan = self.state.fan
+        if fan is not None:
+            i = tolerance_index(self.state.tolerance)
+            self.set_ghosts([int(k) for k in np.flatnonzero(fan.representatives[i])])
+
+    def set_ghosts(self, ks: list[int]) -> None:
+        with self.lock:
+            self.state.saved.ghosts = list(ks)
+            self._draw_ghosts()
+
+    def set_ghost_time(self, t_s: float) -> None:
+        with self.lock:
+            self.state.saved.ghost_t_s = float(t_s)
+            self.gui.show_ghost_time(self.state)
+            self._draw_ghosts()
+
+    def _draw_ghosts(self) -> None:
+        st, rob = self.state, self.data.robot
+        if st.episode is None or not st.ghosts:
+            self.scene.set_ghosts([])
+            return
+        ep, t = st.episode, st.saved.ghost_t_s
+        self.scene.set_ghosts(
+            [rob.qpos_from_q(Execution.from_episode(ep, k).q_at(t)) for k in st.ghosts]
+        )
+
+    # -- constraints ---------------------------------------------------------------------------
+    def default_box(self) -> PelvisKeepOutBox:
+        """The keep-out box "Add keep-out box" adds: across the fan (see the library)."""
+        if self.state.fan is None:
+            return PelvisKeepOutBox(center_m=(0.3, 0.0, 0.7), size_m=(0.3, 0.6, 0.6))
+        return default_keep_out_box(self.state.fan, self.state.tolerance)
+
+    def default_torso(self) -> TorsoObstacle:
+        """A pelvis height cap 5 mm above home."""
+        return TorsoObstacle(z_max_m=round(float(self.data.q_home[2]) + 0.005, 3))
+
+    def add_constraint(self, c: Constraint) -> str:
+        """Add ``c`` (fields, shape) and refilter; its label."""
+        with self.lock:
+            st = self.state
+            st.n_added += 1
+            label = f"{c.type_name} {st.n_added}"
+            self._set_constraints(ConstraintSet((*st.constraints, c)), [*st.labels, label])
+            return label
+
+    def edit_constraint(self, label: str, build: Callable[[], Constraint]) -> None:
+        """Replace the constraint ``label`` by what ``build()`` makes of its fields (an invalid
+        field is reported, the constraint kept)."""
+        with self.lock:
+            st = self.state
+            try:
+                c = build()
+            except ConstraintError as err:
+                st.notes["constraints"] = f"invalid constraint: {err}"
+                self.gui.show_counts(st)
+                return
+            i = st.constraint_label_index(label)
+            if st.constraints.constraints[i] == c:
+                return
+            cs = list(st.constraints)
+            cs[i] = c
+            self._set_constraints(ConstraintSet(tuple(cs)), st.labels)
+
+    def move_box(self, label: str, center_m: tuple[float, float, float]) -> None:
+        """A keep-out box's gizmo was dragged to ``center_m`` [m]."""
+        with self.lock:
+            st = self.state
+            if label not in st.labels:
+                return
+            c = st.constraints.constraints[st.constraint_label_index(label)]
+            if isinstance(c, PelvisKeepOutBox) and not np.allclose(c.center_m, center_m):
+                moved = PelvisKeepOutBox(center_m=center_m, size_m=c.size_m, yaw_deg=c.yaw_deg)
+                self.edit_constraint(label, lambda: moved)
+
+    def remove_constraint(self, label: str) -> None:
+        with self.lock:
+            st = self.state
+            if label not in st.labels:
+                return
+            i = st.constraint_label_index(label)
+            keep = [j for j in range(len(st.labels)) if j != i]
+            self._set_constraints(
+                ConstraintSet(tuple(st.constraints.constraints[j] for j in keep)),
+                [st.labels[j] for j in keep],
+            )
+
+    def clear_constraints(self) -> None:
+        self.set_constraints(ConstraintSet())
+
+    def set_constraints(self, cs: ConstraintSet) -> None:
+        """Replace every constraint by those of ``cs`` (new labels)."""
+        with self.lock:
+            st = self.state
+            labels = []
+            for c in cs:
+                st.n_added += 1
+                labels.append(f"{c.type_name} {st.n_added}")
+            self._set_constraints(cs, labels)
+
+    def _set_constraints(self, cs: ConstraintSet, labels: list[str]) -> None:
+        """The common path of every constraint edit: state, counts, GUI (flushed), scene."""
+        st = self.state
+        st.with_constraints(cs, labels)
+        st.notes.pop("constraints", None)
+        self._refilter()
+        self.gui.show_constraints(st)  # fields (a dragged box's centre), counts
+        self.gui.show_samples(st)
+        self.api.flush()  # the answer leaves before the scene work
+        self.scene.show_constraints(list(zip(labels, cs, strict=True)), self.data.q_home[:3])
+        self._style_fan()
+        if st.sample.result is not None:
+            self.jobs.submit("select", self._reselect)
+
+    def _refilter(self) -> None:
+        """Mask, counts and violating samples of the fan, and the samples' filter, under the
+        current constraints and tolerance."""
+        st = self.state
+        if st.fan is None:
+            return
+        t0 = time.perf_counter()
+        cs = st.constraints
+        st.mask = st.fan.constraint_mask(cs)
+        st.counts = st.fan.counts(st.tolerance, st.mask)
+        st.violating = st.fan.violating_samples(cs) if len(cs) else None
+        st.sample.feasible = feasible_samples(st.sample.result, cs)
+        st.last_refilter_s = time.perf_counter() - t0
+
+    def _answer_counts(self) -> None:
+        self.gui.show_counts(self.state)
+        self.gui.show_samples(self.state)
+        self.api.flush()
+        self._style_fan()
+
+    def _style_fan(self) -> None:
+        st = self.state
+        if st.fan is None:
+            return
+        valid = st.fan.valid[:, tolerance_index(st.tolerance)]
+        rgb, opacity = fan_styles(valid, st.mask, st.selected)
+        self.scene.style_fan(rgb, opacity, st.violating)
+        self._style_samples()
+
+    def _style_samples(self) -> None:
+        sp = self.state.sample
+        if sp.result is None:
+            return
+        sel = sp.result.selection
+        failed = np.zeros(sp.n_drawn, dtype=bool)
+        chosen = None
+        if sel is not None:
+            for i, v in sel.verdicts:
+                failed[i] = not v.passed
+            chosen = sel.index
+        self.scene.style_samples(*sample_styles(sp.feasible, failed, chosen))
+
+    # -- samples -------------------------------------------------------------------------------
+    def set_sample_params(
+        self, *, ckpt: str | None = None, k: int | None = None, seed: int | None = None
+    ) -> None:
+        sp = self.state.sample
+        if ckpt is not None:
+            sp.ckpt = ckpt
+        if k is not None:
+            sp.k = max(1, int(k))
+        if seed is not None:
+            sp.seed = int(seed)
+
+    def _warm_sampler(self) -> None:
+        """Load the default checkpoint and build the selector before the first click (about
+        0.3 s: the model, the verifier's simulation, torch's first call); failures are left for
+        the first real draw to report."""
+        sp, task = self.state.sample, self.state.task
+        try:
+            if task is not None:
+                self.sampling.draw(task, sp.ckpt, sp.k, sp.seed, run=0)
+        except Exception:  # a missing checkpoint: "Sample" says so
+            pass
+
+    def sample(self) -> None:
+        """Draw K strategies for the current task (on the job thread), draw them, then run the
+        selector's stages on them."""
+        with self.lock:
+            sp = self.state.sample
+            sp.busy, sp.error = True, ""
+            self.gui.show_samples(self.state)
+        self.jobs.submit("sample", self._draw_samples)
+
+    def _draw_samples(self) -> None:
+        st = self.state
+        task = st.task
+        if task is None or self.closed:
+            return
+        sp = st.sample
+        try:
+            result = self.sampling.draw(task, sp.ckpt, sp.k, sp.seed, run=sp.runs + 1)
+        except Exception as err:  # a bad checkpoint path: shown, not raised
+            with self.lock:
+                sp.busy, sp.error = False, str(err)
+                self.gui.show_samples(st)
+            return
+        with self.lock:
+            if st.task is not task:
+                return  # the task changed meanwhile
+            sp.runs += 1
+            sp.result = result
+            sp.feasible = feasible_samples(result, st.constraints)
+            self.gui.show_samples(st)
+            style = sample_styles(sp.feasible, np.zeros(result.n_samples, bool), None)
+
+            def drawn() -> None:  # on the painter thread, in the batch of the curves
+                with self.lock:
+                    sp.drawn_run = result.run
+                    if sp.result is not None and sp.result.run == result.run:
+                        self.gui.show_samples(st)
+
+            self.scene.show_samples(result.p_world_pelvis, style, after=drawn)
+        self._reselect()
+
+    def _reselect(self) -> None:
+        """Run filter, cost and verification on the current draw under the current
+        constraints (the job thread)."""
+        st = self.state
+        with self.lock:
+            result, task, cs = st.sample.result, st.task, st.constraints
+            if result is None or task is None:
+                st.sample.busy = False
+                return
+            st.sample.busy = True
+        selected = self.sampling.select(result, task, cs)
+        with self.lock:
+            if self.closed:
+                return
+            sp = st.sample
+            if sp.result is not result or st.constraints is not cs:
+                if sp.result is result:
+                    self.jobs.submit("select", self._reselect)  # constraints moved on
+                return
+            sp.result = selected
+            sp.busy = self.jobs.pending("select")
+            sp.feasible = feasible_samples(selected, cs)
+            self.gui.show_samples(st)
+            self.api.flush()
+            self._style_samples()
+
+    # -- execution and playback ----------------------------------------------------------------
+    def _show_execution(self) -> None:
+        st = self.state
+        ex, task = st.execution, st.task
+        if ex is None or task is None or st.episode is None:
+            return
+        series = self.data.series(task, ex)
+        fig = execution_figure(series, st.tolerance, st.episode.meta.get("t_sat_s"), ex.t_rec_s)
+        note = f", stopped at {ex.t_end_s:.2f} s" if ex.stopped_early else ""
+        st.notes["execution"] = f"{ex.label}{note}"
+        self.gui.show_execution(st.notes["execution"], fig)
+
+    def seek(self, t_s: float) -> None:
+        """Show the execution at time ``t_s`` [s] (clamped to the task)."""
+        with self.lock:
+            st = self.state
+            st.saved.playback_t_s = float(min(max(t_s, 0.0), st.duration_s))
+            self.gui.show_time(st)
+            self._pose_robot()
+
+    def _pose_robot(self) -> None:
+        st = self.state
+        if st.execution is not None:
+            q = st.execution.q_at(st.playback_t_s)
+            self.scene.pose_robot(self.data.robot.qpos_from_q(q))
+
+    def play(self) -> None:
+        with self.lock:
+            st = self.state
+            if st.task is not None and st.playback_t_s >= st.duration_s - 1e-6:
+                self.seek(0.0)
+            st.playing = True
+
+    def pause(self) -> None:
+        self.state.playing = False
+
+    def set_speed(self, speed: float) -> None:
+        self.state.speed = float(speed)
+
+    def _tick(self, dt_s: float) -> None:
+        with self.lock:
+            st = self.state
+            if st.task is None:
+                st.playing = False
+                return
+            t = st.playback_t_s + dt_s * st.speed
+            if t >= st.duration_s:
+                t, st.playing = st.duration_s, False
+            self.seek(round(t, 2))
+
+    def run_anew(self, b1: bool) -> None:
+        """Execute B1 or the selected candidate anew in full dynamics and play it."""
+        st = self.state
+        if st.task is None or st.fan is None or (not b1 and st.selected is None):
+            return
+        st.notes["execution"] = "running ..."
+        self.gui.show_note(st, "execution")
+        k = st.selected
+        strategy = None if b1 or k is None else st.fan.strategies[k]
+        label = "B1 (run here)" if b1 else f"candidate {k:02d} (run here)"
+        ex = self.data.run(st.task, strategy, label)
+        with self.lock:
+            st.execution = ex
+            self._show_execution()
+            self.seek(0.0)
+
+    def export_rrd(self) -> Path | None:
+        """Write the current execution as a rerun ``.rrd`` (run anew if it has no record)."""
+        st = self.state
+        if st.execution is None or st.task is None:
+            return None
+        if st.execution.record is None:
+            self.run_anew(b1=False)
+        assert st.execution.record is not None
+        path = Path(st.forms.rrd_file)
+        with self.data.lock:
+            export_rollout_rrd(st.execution.record, self.data.robot, path, task=st.task)
+        st.notes["execution"] = f"{st.execution.label}: exported `{path}`"
+        self.gui.show_note(st, "execution")
+        if isinstance(self.api, viser.ClientHandle):
+            self.api.send_file_download(path.name, path.read_bytes())
+        return path
+
+    # -- state file ----------------------------------------------------------------------------
+    def save_state(self) -> Path:
+        """Write this tab's saved state to the form's state-file path."""
+        with self.lock:
+            path = self.state.saved.save(self.state.forms.state_file)
+            self.state.notes["state"] = f"saved `{path}`"
+            self.gui.show_note(self.state, "state")
+        return path
+
+    def load_state(self, path: str | Path | None = None) -> None:
+        """Restore a saved state: episode (or generated task), tolerance, constraints,
+        selection, ghosts, times."""
+        st = self.state
+        try:
+            saved = WorkbenchState.load(path or st.forms.state_file)
+        except (StateError, OSError) as err:
+            st.notes["state"] = f"cannot load: {err}"
+            self.gui.show_note(st, "state")
+            return
+        if saved.robot != self.data.robot.name:
+            st.notes["state"] = f"the state is for robot {saved.robot!r}"
+            self.gui.show_note(st, "state")
+            return
+        with self.lock:
+            st.saved.tolerance = saved.tolerance
+            if saved.episode is not None:
+                self.load_episode(saved.episode)
+            elif saved.task is not None:
+                st.forms.seed = saved.task_seed
+                self.generate_new(task_from_dict(saved.task))
+            self.set_constraints(saved.constraints)
+            if saved.selected is not None:
+                self.select(saved.selected)
+            self.set_ghost_time(saved.ghost_t_s)
+            self.set_ghosts(saved.ghosts)
+            self.seek(saved.playback_t_s)
+            self.gui.show_selection(st)
+            st.notes["state"] = "state loaded"
+            self.gui.show_note(st, "state")
+
+    def close(self) -> None:
+        """Stop the clock, the jobs and the painter (the client's nodes go with the client)."""
+        self.closed = True
+        self.clock.close()
+        self.jobs.close()
+        self.scene.close()
+
+
+def survivors(fan: Fan, tolerance: str, constraints: ConstraintSet) -> int:
+    """What the library says survives: candidates valid at ``tolerance`` that pass
+    ``constraints.filter``."""
+    keep = constraints.filter(fan.strategies) if len(constraints) else np.ones(len(fan), bool)
+    return int((fan.valid[:, tolerance_index(tolerance)] & keep).sum())
+
+
+__all__ = ["Tab", "survivors"]
