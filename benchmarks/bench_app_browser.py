@@ -1,5 +1,5 @@
 """Workbench latency as the user sees it: headless Chromium (Debian's, through Playwright) clicks
-and the page is polled every animation frame until it shows the answer.
+and the page is polled every 16 ms until it shows the answer.
 
 In one run, each timed ``reps`` times (median reported):
 
@@ -10,10 +10,15 @@ In one run, each timed ``reps`` times (median reported):
 - ``edit_box``: typing a new x size of that box in its field until the count changes;
 - ``sample``: a click on "Sample" until the page says the K samples are drawn.
 
-Goals (issue 14): add and edit at most twice the floor, sample at most the floor + 300 ms.
+Each timed action starts from a settled page (no 3-D frame rendering: six short animation
+frames in a row). Goals (issue 14): add and edit at most twice the floor, sample at most the
+floor + 300 ms. "drawn" is shown in the same message batch as the sampled curves, so it
+appears once the browser has applied (and rendered) them; the constraint counts go out ahead
+of the scene's redraw (``ambit_lab.viz.workbench.worker``).
 
 Run: ``.venv/bin/python benchmarks/bench_app_browser.py [--json] [--reps 10] [--out PATH]``;
-``--face-ratio 1 --shadows`` serves the full meshes with shadows (the first workbench's scene).
+``--face-ratio 1 --shadows --material standard`` serves the robot as the first workbench did
+(its other drawings stay as they are now).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import tyro
 import viser
@@ -64,6 +69,28 @@ def _floor_app() -> Iterator[viser.ViserServer]:
         server.stop()
 
 
+#: Resolves once the page has had SETTLE_FRAMES consecutive animation frames shorter than
+#: SETTLE_FRAME_MS, i.e. the 3-D view is not rendering (an idle frame takes ~17 ms, a rendered
+#: workbench frame 80-120 ms in software WebGL).
+SETTLE_FRAMES = 6
+SETTLE_FRAME_MS = 40
+SETTLE_JS = f"""() => new Promise(done => {{
+  let n = 0, last = performance.now();
+  const tick = t => {{
+    n = t - last < {SETTLE_FRAME_MS} ? n + 1 : 0;
+    last = t;
+    if (n >= {SETTLE_FRAMES}) done(); else requestAnimationFrame(tick);
+  }};
+  requestAnimationFrame(tick);
+}})"""
+
+
+def _settle(page: Any) -> None:
+    """Wait until the page stops rendering, so each timed action starts from a quiet page (as a
+    user's next click does), not inside the frames of the previous one."""
+    page.evaluate(SETTLE_JS)
+
+
 def _center(locator: Any) -> tuple[float, float]:
     """The on-screen centre of an element, scrolled into view first (the GUI panel scrolls)."""
     locator.scroll_into_view_if_needed()
@@ -75,6 +102,7 @@ def _center(locator: Any) -> tuple[float, float]:
 def _time_ms(page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> float:
     """Wall time [ms] from ``act()`` until the page's text contains ``text`` (checked every
     :data:`POLL_MS` on the page's main thread, which a slow WebGL frame blocks: it counts)."""
+    _settle(page)
     t0 = time.perf_counter()
     act()
     try:
@@ -116,13 +144,13 @@ def bench_floor(browser: Any, reps: int) -> list[float]:
         xy = _center(page.get_by_role("button", name=FLOOR_BUTTON))
         times = [
             _time_ms(page, lambda: page.mouse.click(*xy), f"clicks: {i + 1}") for i in range(reps)
-        ]
+        ]  # (the same settling before each click as in the workbench)
         page.close()
     return times
 
 
 def bench_workbench(
-    browser: Any, reps: int, face_ratio: float | None, shadows: bool
+    browser: Any, reps: int, face_ratio: float | None, shadows: bool, material: str | None
 ) -> dict[str, list[float]]:
     """Add a keep-out box, clear it, again; then edit the box's x size back and forth; then
     sample (when the workbench has a Sample button)."""
@@ -131,6 +159,8 @@ def bench_workbench(
     kw: dict[str, Any] = {"shadows": shadows}
     if face_ratio is not None:
         kw["face_ratio"] = face_ratio
+    if material is not None:
+        kw["material"] = material
     try:
         wb = app.setup(server, load_robot("r1"), DEFAULT_DATA, app.WorkbenchCfg(**kw))
         page = browser.new_page(viewport=VIEWPORT)
@@ -194,6 +224,7 @@ def main(
     out: Path | None = OUT,
     face_ratio: float | None = None,
     shadows: bool = False,
+    material: Literal["standard", "toon3", "toon5"] | None = None,
 ) -> None:
     """Time the floor and the workbench's edits in one headless Chromium; print the medians
     and write them, with provenance, to ``out`` (None: do not write)."""
@@ -203,7 +234,7 @@ def main(
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
         try:
             floor = bench_floor(browser, reps)
-            wb = bench_workbench(browser, reps, face_ratio, shadows)
+            wb = bench_workbench(browser, reps, face_ratio, shadows, material)
             floor_again = bench_floor(browser, reps)  # the machine's load may have changed
         finally:
             browser.close()
@@ -220,7 +251,7 @@ def main(
     res["goals_met"] = {k: bool(res[k] <= v) for k, v in goals.items() if k in res}
     res["samples_ms"] = {"floor": floor + floor_again, **wb}
     res["reps"] = reps
-    res["scene"] = {"face_ratio": face_ratio, "shadows": shadows}
+    res["scene"] = {"face_ratio": face_ratio, "shadows": shadows, "material": material}
     if out is not None:
         write_json_with_provenance(out, res, browser=str(CHROMIUM))
     if json:
