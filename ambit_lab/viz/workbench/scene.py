@@ -76,7 +76,8 @@ class TabScene:
         self.painter = ScenePainter(api, cfg.scene_delay_s)
         scene = api.scene
         scene.configure_default_lights(cast_shadow=cfg.shadows)
-        scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.1)
+        # 1.6 m around the feet, no shadow plane: a 3 m grid cost ~17 ms a frame in software WebGL
+        scene.add_grid("/floor", width=1.6, height=1.6, cell_size=0.1, shadow_opacity=0.0)
         scene.add_line_segments(
             "/support_polygon",
             support_polygon_segments(support_polygon_xy),
