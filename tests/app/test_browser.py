@@ -124,7 +124,7 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
 def test_samples_in_chromium(workbench: Any) -> None:
     """Sample 16 in the page: the page shows 16 drawn, the count the library draws; a keep-out
     box added in the page leaves the number of samples that ConstraintSet.filter keeps, shown
-    on the page and held in the tab's state. Screenshots 05 and 06."""
+    on the page and held in the tab's state. Screenshots 05-07 (07: magnified 4 times)."""
     playwright = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
     SHOTS.mkdir(parents=True, exist_ok=True)
     url = f"http://127.0.0.1:{workbench.server.get_port()}"
@@ -163,5 +163,12 @@ def test_samples_in_chromium(workbench: Any) -> None:
             page.get_by_text("pass the filters").scroll_into_view_if_needed()
             time.sleep(1.0)
             page.screenshot(path=str(SHOTS / "06_samples_keep_out_box.png"))
+
+            # the curves and the box magnified 4 times about the pelvis, with a scale bar
+            tab.set_magnification(4.0)
+            assert tab.wait_idle(60.0)
+            assert tab.scene.scale_bar_length_m == pytest.approx(0.04)
+            time.sleep(1.5)
+            page.screenshot(path=str(SHOTS / "07_magnified.png"))
         finally:
             browser.close()

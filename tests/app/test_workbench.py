@@ -211,3 +211,36 @@ def test_keep_out_box_refilters_the_samples_to_the_library_count(
     assert f"{expected} pass the filters" in s.gui.sample_md.content.replace("**", "")
     s.gui.clear_btn.value = True
     assert s.state.sample.n_feasible == 16
+
+
+def test_magnification_scales_the_drawn_curves_not_the_data(open_tab: Callable[[], Any]) -> None:
+    """The magnification slider redraws the fan's curves and the keep-out box about the home
+    pelvis at that scale, with a scale bar of 1 cm times the scale; the counts (data) do not
+    change, and a box dragged in the magnified view moves by the unmagnified amount."""
+    s = open_tab()
+    s.load_episode(18)
+    label = s.add_constraint(s.default_box())
+    assert s.wait_idle()
+    counts = s.state.counts
+    r = s.scene.fan_view.radius_m
+
+    def extent(k: int) -> np.ndarray:
+        v = np.asarray(s.scene.fan_view.tubes[k].vertices)
+        return v.max(axis=0) - v.min(axis=0)
+
+    k = int(np.argmax([np.ptp(p, axis=0).sum() for p in s.fan.p_world_pelvis]))
+    e1 = extent(k)
+    s.gui.magnify_sl.value = 5.0
+    assert s.wait_idle()
+    assert s.state.magnification == 5.0 and s.state.counts == counts
+    # the tube's axis scales 5 times (its radius does not; a 5-sided ring is 1.8-2 r wide)
+    np.testing.assert_allclose(extent(k) - 2 * r, 5.0 * (e1 - 2 * r), rtol=0.05, atol=2e-3)
+    assert s.scene.scale_bar_length_m == pytest.approx(0.05)
+    box = s.state.constraints.constraints[0]
+    gizmo = s.scene.box_gizmo(label)
+    assert gizmo is not None
+    np.testing.assert_allclose(gizmo.position, s.scene.magnify(np.asarray(box.center_m)))
+    # a drag of 5 cm on screen moves the box 1 cm
+    s.move_box(label, tuple(s.scene.unmagnify(gizmo.position + np.array([0.05, 0.0, 0.0]))))
+    moved = s.state.constraints.constraints[0]
+    assert moved.center_m[0] == pytest.approx(box.center_m[0] + 0.01)

@@ -27,7 +27,11 @@ def test_latest_work_per_key_in_order() -> None:
     w = KeyedWorker("test")
     gate = threading.Event()
     ran: list[str] = []
-    w.submit("block", lambda: None if gate.wait() else None)
+
+    def block() -> None:
+        gate.wait()
+
+    w.submit("block", block)
     time.sleep(0.05)  # the worker is inside "block"
     w.submit("a", lambda: ran.append("a1"))
     w.submit("b", lambda: ran.append("b"))

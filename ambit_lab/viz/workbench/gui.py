@@ -212,6 +212,7 @@ class TabGui:
         with g.add_folder("Strategy fan"):
             self.tol_dd = g.add_dropdown("tolerance", TOLERANCE_NAMES, initial_value=st.tolerance)
             self.counts_md = g.add_markdown("")
+            self.magnify_sl = g.add_slider("magnify curves", 1.0, 10.0, 0.5, st.magnification)
             self.candidate_dd = g.add_dropdown("candidate", (NO_CANDIDATE,))
             self.ghost_btn = g.add_button("Add ghost of selected")
             self.reps_btn = g.add_button("Ghosts: mode representatives")
@@ -295,6 +296,7 @@ class TabGui:
         self._on(self.source_btn, tab.load_source)
         self._on(self.tol_dd, lambda: tab.set_tolerance(self.tol_dd.value))
         self._on(self.candidate_dd, self._candidate_chosen)
+        self._on(self.magnify_sl, lambda: tab.set_magnification(float(self.magnify_sl.value)))
         self._on(self.ghost_btn, tab.add_ghost)
         self._on(self.reps_btn, tab.ghost_representatives)
         self._on(self.clear_ghosts_btn, lambda: tab.set_ghosts([]))
@@ -364,6 +366,10 @@ class TabGui:
             if st.fan is not None and st.selected is not None:
                 _set(self.candidate_dd, st.fan.label(st.selected))
             _set(self.tol_dd, st.tolerance)
+
+    def show_magnification(self, st: TabState) -> None:
+        with self.quiet():
+            _set(self.magnify_sl, st.magnification)
 
     def show_ghost_time(self, st: TabState) -> None:
         with self.quiet():

@@ -20,7 +20,7 @@ import viser
 from ambit_lab.model import Robot
 from ambit_lab.planner import Constraint, PelvisKeepOutBox, TorsoObstacle
 from ambit_lab.planner.fan import Fan
-from ambit_lab.viz.fan import FanView
+from ambit_lab.viz.fan import FanView, tube_mesh
 from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments
 from ambit_lab.viz.viser_robot import ViserRobot
 from ambit_lab.viz.workbench.config import WorkbenchCfg
@@ -33,6 +33,19 @@ TORSO_RGB = (200, 60, 200)
 #: measurable per frame, while the same curves as one line-segment node (1856 fat-line
 #: segments) added about 75 ms to every frame.
 SAMPLE_RADIUS_M = 0.0018  # [m]
+
+
+#: The default view: from the front right, a little above, close enough that the pelvis region
+#: (where the fan is) fills the view left of the GUI panel [m, from the home pelvis].
+CAMERA_OFFSET_M = (0.62, -0.55, 0.22)
+LOOK_OFFSET_M = (0.13, 0.11, -0.04)  # right of the pelvis: the GUI panel covers the right
+
+
+def frame_pelvis(client: viser.ClientHandle, p_pelvis: np.ndarray) -> None:
+    """Point a tab's camera at the pelvis region."""
+    p = np.asarray(p_pelvis, dtype=float)
+    client.camera.position = tuple(p + CAMERA_OFFSET_M)
+    client.camera.look_at = tuple(p + LOOK_OFFSET_M)
 
 
 def wxyz_yaw(yaw_deg: float) -> tuple[float, float, float, float]:
@@ -103,9 +116,17 @@ class TabScene:
         self.ghosts = GhostRobots(api, robot.mj_model)
         self._ghost_mj: list[mujoco.MjData] = []
         self._shapes: dict[str, _Shape] = {}
+        # the view's magnification of pelvis-space drawings about the home pelvis (painter's)
+        self.p_center = np.array(robot.q_home[:3], dtype=float)  # (3,) [m]
+        self.magnification = 1.0
+        self._fan_p: np.ndarray | None = None  # (K, N, 3) true-scale curves drawn
+        self._fan_style: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+        self._sample_p: np.ndarray | None = None
+        self._sample_style: tuple[np.ndarray, np.ndarray] | None = None
+        self._items: list[tuple[str, Constraint]] = []
+        self._scale_bar: list[viser.SceneNodeHandle] = []
         if isinstance(api, viser.ClientHandle):
-            api.camera.position = (1.0, -0.9, 1.05)
-            api.camera.look_at = (0.05, 0.0, 0.62)
+            frame_pelvis(api, self.p_center)
 
     def __repr__(self) -> str:
         return f"TabScene(robot={self.robot_model.name!r}, shapes={sorted(self._shapes)})"
@@ -143,14 +164,78 @@ class TabScene:
         self.painter.submit("ghosts", paint)
 
     # -- fans ----------------------------------------------------------------------------------
+    def magnify(self, p_world: np.ndarray) -> np.ndarray:
+        """Points (..., 3) [m] as drawn: scaled by the magnification about the home pelvis."""
+        return self.p_center + self.magnification * (np.asarray(p_world) - self.p_center)
+
+    def unmagnify(self, p_drawn: np.ndarray) -> np.ndarray:
+        """The world point (..., 3) [m] of a drawn point (inverse of :meth:`magnify`)."""
+        return self.p_center + (np.asarray(p_drawn) - self.p_center) / self.magnification
+
     def show_fan(self, fan: Fan) -> None:
         """Replace the oracle fan's curves (geometry sent once per episode)."""
-        self.painter.submit("fan", lambda: self.fan_view.show(fan))
+        p = np.array(fan.p_world_pelvis)
 
-    def style_fan(self, rgb: np.ndarray, opacity: np.ndarray, segments: np.ndarray | None) -> None:
-        """Colours (K, 3), opacities (K,) and violating segments (S, 2, 3) of the oracle fan."""
-        rgb, opacity = rgb.copy(), opacity.copy()
-        self.painter.submit("fan_style", lambda: self.fan_view.restyle(rgb, opacity, segments))
+        def paint() -> None:
+            self._fan_p, self._fan_style = p, None
+            self.fan_view.show_curves(self.magnify(p))
+
+        self.painter.submit("fan", paint)
+
+    def style_fan(self, rgb: np.ndarray, opacity: np.ndarray, violating: np.ndarray | None) -> None:
+        """Colours (K, 3), opacities (K,) and violating samples (K, N) of the oracle fan."""
+        style = (rgb.copy(), opacity.copy(), None if violating is None else violating.copy())
+
+        def paint() -> None:
+            self._fan_style = style
+            self.fan_view.restyle(*style)
+
+        self.painter.submit("fan_style", paint)
+
+    def set_magnification(self, m: float) -> None:
+        """Draw the pelvis curves (oracle and samples), the violating stretches and the
+        constraint shapes magnified ``m`` times about the home pelvis, with a scale bar."""
+
+        def paint() -> None:
+            self.magnification = float(m)
+            if self._fan_p is not None:
+                style = self._fan_style
+                self.fan_view.show_curves(self.magnify(self._fan_p))
+                if style is not None:
+                    self.fan_view.restyle(*style)
+            if self._sample_p is not None:
+                self.sample_view.show_curves(self.magnify(self._sample_p))
+                if self._sample_style is not None:
+                    self.sample_view.restyle(*self._sample_style)
+            xy = (float(self.p_center[0]), float(self.p_center[1]))
+            self._paint_constraints(self._items, xy)
+            self._paint_scale_bar()
+
+        self.painter.submit("magnification", paint)
+
+    def _paint_scale_bar(self) -> None:
+        for node in self._scale_bar:
+            node.remove()
+        self._scale_bar = []
+        m = self.magnification
+        if m == 1.0:
+            return
+        a = self.p_center + np.array([0.0, -0.22, -0.12])  # beside the pelvis, below it
+        b = a + np.array([0.0, 0.01 * m, 0.0])  # 1 cm in the world, drawn magnified
+        v, f = tube_mesh(np.stack([a, b]), 0.002, 6)
+        self._scale_bar = [
+            self.api.scene.add_mesh_simple(
+                "/scale_bar/bar", v, f, color=(20, 20, 20), cast_shadow=False, receive_shadow=False
+            ),
+            self.api.scene.add_label(
+                "/scale_bar/label", f"1 cm (x{m:g})", position=b + np.array([0.0, 0.01, 0.0])
+            ),
+        ]
+
+    @property
+    def scale_bar_length_m(self) -> float:
+        """Drawn length of the scale bar [m] (0: none shown; 1 cm times the magnification)."""
+        return 0.01 * self.magnification if self._scale_bar else 0.0
 
     def show_samples(
         self,
@@ -164,10 +249,11 @@ class TabScene:
         once: the GUI's answer to "Sample" left long before."""
 
         def paint() -> None:
+            self._sample_p, self._sample_style = p_world_pelvis, style
             if p_world_pelvis is None:
                 self.sample_view.clear()
             else:
-                self.sample_view.show_curves(p_world_pelvis)
+                self.sample_view.show_curves(self.magnify(p_world_pelvis))
                 if style is not None:
                     self.sample_view.restyle(*style)
             if after is not None:
@@ -177,8 +263,13 @@ class TabScene:
 
     def style_samples(self, rgb: np.ndarray, opacity: np.ndarray) -> None:
         """Colours (K, 3) and opacities (K,) of the sampled curves."""
-        rgb, opacity = rgb.copy(), opacity.copy()
-        self.painter.submit("sample_style", lambda: self.sample_view.restyle(rgb, opacity))
+        style = (rgb.copy(), opacity.copy())
+
+        def paint() -> None:
+            self._sample_style = style
+            self.sample_view.restyle(*style)
+
+        self.painter.submit("sample_style", paint)
 
     # -- constraints ---------------------------------------------------------------------------
     def show_constraints(self, items: list[tuple[str, Constraint]], p_home: np.ndarray) -> None:
@@ -191,6 +282,8 @@ class TabScene:
     def _paint_constraints(
         self, items: list[tuple[str, Constraint]], xy: tuple[float, float]
     ) -> None:
+        self._items = items
+        m = self.magnification
         labels = {label for label, _ in items}
         for label in list(self._shapes):
             if label not in labels:
@@ -201,17 +294,19 @@ class TabScene:
             root = f"/constraints/{label.replace(' ', '_')}"
             shape = self._shapes.get(label)
             if isinstance(c, PelvisKeepOutBox):
+                center = self.magnify(np.asarray(c.center_m))
+                size = m * np.asarray(c.size_m)
                 if shape is None:
                     gizmo = scene.add_transform_controls(
                         f"{root}/gizmo",
                         scale=0.25,
                         disable_rotations=True,
-                        position=np.asarray(c.center_m),
+                        position=center,
                     )
                     box = scene.add_box(
                         f"{root}/gizmo/box",
                         color=BOX_RGB,
-                        dimensions=np.asarray(c.size_m),
+                        dimensions=size,
                         opacity=0.25,
                         wxyz=wxyz_yaw(c.yaw_deg),
                         cast_shadow=False,
@@ -221,12 +316,13 @@ class TabScene:
                     self._shapes[label] = _Shape([box, gizmo], gizmo, box)
                 else:
                     assert shape.gizmo is not None and shape.box is not None
-                    if not np.allclose(shape.gizmo.position, c.center_m, atol=1e-9):
-                        shape.gizmo.position = np.asarray(c.center_m)
-                    shape.box.dimensions = (c.size_m[0], c.size_m[1], c.size_m[2])
+                    if not np.allclose(shape.gizmo.position, center, atol=1e-9):
+                        shape.gizmo.position = center
+                    shape.box.dimensions = (float(size[0]), float(size[1]), float(size[2]))
                     shape.box.wxyz = wxyz_yaw(c.yaw_deg)
             elif isinstance(c, TorsoObstacle):
-                position = (xy[0], xy[1], c.z_max_m + 0.002)
+                z = float(self.magnify(np.array([xy[0], xy[1], c.z_max_m]))[2])
+                position = (xy[0], xy[1], z + 0.002)
                 if shape is None:
                     plate = scene.add_box(
                         f"{root}/plate",
@@ -245,7 +341,7 @@ class TabScene:
 
     def _dragged(self, label: str) -> Callable[[viser.TransformControlsEvent], None]:
         def callback(event: viser.TransformControlsEvent) -> None:
-            p = event.target.position
+            p = self.unmagnify(np.asarray(event.target.position))
             self.on_box_moved(label, (float(p[0]), float(p[1]), float(p[2])))
 
         return callback
@@ -260,4 +356,4 @@ class TabScene:
         self.painter.close()
 
 
-__all__ = ["TabScene", "wxyz_yaw"]
+__all__ = ["CAMERA_OFFSET_M", "TabScene", "frame_pelvis", "wxyz_yaw"]

@@ -101,6 +101,8 @@ class TabState:
             at the tolerance under the constraints; violating: (K, N) samples that violate.
         execution: the execution shown (stored or run here).
         playing: the playback clock runs; speed: its rate [-].
+        magnification: the pelvis curves and constraint shapes are drawn this many times their
+            true size about the home pelvis [-] (1: true scale).
         sample: the Sample panel.
         forms: the GUI's forms (new task, paths).
         progress: fraction done of a running generation (None: none running).
@@ -120,6 +122,7 @@ class TabState:
     execution: Execution | None = None
     playing: bool = False
     speed: float = 1.0
+    magnification: float = 1.0
     sample: SampleState = field(default_factory=lambda: SampleState(ckpt=""))
     forms: Forms = field(default_factory=Forms)
     progress: float | None = None

@@ -186,6 +186,17 @@ class Tab:
             self._style_fan()
             self.seek(st.playback_t_s)  # the time display, the robot at that time
 
+    def set_magnification(self, m: float) -> None:
+        """Draw the pelvis curves (oracle, samples) and the constraint shapes ``m`` times their
+        true size about the home pelvis (1: true scale), with a scale bar."""
+        with self.lock:
+            m = float(min(max(m, 1.0), 50.0))
+            if m == self.state.magnification:
+                return
+            self.state.magnification = m
+            self.gui.show_magnification(self.state)
+            self.scene.set_magnification(m)
+
     def add_ghost(self) -> None:
         st = self.state
         if st.selected is not None and st.selected not in st.ghosts:
