@@ -35,10 +35,11 @@ TORSO_RGB = (200, 60, 200)
 SAMPLE_RADIUS_M = 0.0018  # [m]
 
 
-#: The default view: from the front right, a little above, close enough that the pelvis region
-#: (where the fan is) fills the view left of the GUI panel [m, from the home pelvis].
-CAMERA_OFFSET_M = (0.62, -0.55, 0.22)
-LOOK_OFFSET_M = (0.13, 0.11, -0.04)  # right of the pelvis: the GUI panel covers the right
+#: The default view: from the front right, a little above, on the pelvis region (where the fan
+#: is), left of the GUI panel [m, from the home pelvis]. Not closer: the translucent robot then
+#: fills the view, and in software WebGL a frame took 150 ms instead of 117 ms.
+CAMERA_OFFSET_M = (0.85, -0.75, 0.3)
+LOOK_OFFSET_M = (0.15, 0.13, -0.04)  # right of the pelvis: the GUI panel covers the right
 
 
 def frame_pelvis(client: viser.ClientHandle, p_pelvis: np.ndarray) -> None:
