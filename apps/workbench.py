@@ -6,7 +6,7 @@ MuJoCo dynamics, in a browser tab and without writing code. Every tab has its ow
 scene; the app only serves the library's workbench (``ambit_lab.viz.workbench``).
 
 Features:
-- the robot from the MuJoCo model at a tenth of its triangles (meshes merged per body,
+- the robot from the MuJoCo model at 7% of its triangles (meshes merged per body,
   pose-only updates), the floor, the support polygon, the hand target paths and frames;
 - the oracle fan: one clickable tube per candidate pelvis curve, coloured by validity at a
   chosen tolerance, counts valid / total / modes / surviving as data; ghost robots;

@@ -3,7 +3,7 @@
 The R1's visual meshes hold 446,727 triangles; in a browser without a GPU (headless Chromium's
 software WebGL) a scene holding them makes every GUI update wait for a 0.2-6.5 s frame.
 :func:`lod_meshes` keeps a fraction of each body's triangles (fast-simplification, the
-Fast-Quadric-Mesh-Simplification library): :data:`LOD_SCENE` (a tenth) for the robot,
+Fast-Quadric-Mesh-Simplification library): :data:`LOD_SCENE` (7%) for the robot,
 :data:`LOD_GHOST` for ghosts and fan robots. Simplifying the R1 takes about 1 s, so each
 level is written once to a per-user cache folder (:func:`mesh_cache_dir`, never the repository)
 under a key that hashes the source geometry, the level and the algorithm; later loads read it.
@@ -25,7 +25,9 @@ import numpy as np
 
 from ambit_lab.viz.meshes import BodyMesh, body_meshes
 
-LOD_SCENE = 0.1  # fraction of triangles kept for the robot [-]
+#: Fraction of triangles kept for the robot [-]: 0.07 (32k of the R1's 447k). A tenth looks the
+#: same at the workbench's scale but each software-WebGL frame took 117 ms instead of 100 ms.
+LOD_SCENE = 0.07
 LOD_GHOST = 0.03  # for translucent ghosts and fan robots [-]
 MIN_FACES = 96  # a body never drops below this many triangles (small bodies stay as they are)
 CACHE_ENV = "AMBIT_MESH_CACHE"

@@ -38,7 +38,7 @@ class ViserRobot:
         frame_length_m: axis length of those frames [m].
         opacity: mesh opacity in [0, 1] (None: the geoms' alpha; 1 is opaque).
         face_ratio: fraction of each body's triangles sent (:func:`lod_meshes`; 1: the full
-            meshes). A tenth (``LOD_SCENE``) keeps a browser without a GPU responsive.
+            meshes). ``LOD_SCENE`` (7%) keeps a browser without a GPU responsive.
         cast_shadow: the meshes cast shadows (costly in software WebGL).
         material: viser's mesh material (``toon3`` shades in about half the time of
             ``standard`` in software WebGL).

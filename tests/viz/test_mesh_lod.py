@@ -14,16 +14,18 @@ from ambit_lab.viz.mesh_lod import LOD_GHOST, LOD_SCENE, face_count, lod_meshes,
 from ambit_lab.viz.meshes import body_meshes
 
 
-def test_scene_level_keeps_a_tenth_and_the_shape(r1: Robot, tmp_path: Path) -> None:
-    """The scene level of the R1 holds about a tenth of the 446,727 triangles (under 50k), the
-    ghost level fewer still; every body keeps its mesh and its bounding box to 5 mm, and 99% of
+def test_a_tenth_keeps_the_shape(r1: Robot, tmp_path: Path) -> None:
+    """A tenth of the R1's 446,727 triangles (the scene level, 7%, and the ghost level are
+    fewer still); every body keeps its mesh and its bounding box to 5 mm, and 99% of
     the simplified vertices lie within 6 mm of a full mesh vertex (the silhouette is kept)."""
     full = body_meshes(r1.mj_model)
-    scene = lod_meshes(r1.mj_model, LOD_SCENE, cache_dir=tmp_path)
+    scene = lod_meshes(r1.mj_model, 0.1, cache_dir=tmp_path)
     ghost = lod_meshes(r1.mj_model, LOD_GHOST, cache_dir=tmp_path)
     n_full = face_count(full)
     assert n_full > 400_000
     assert 0.08 * n_full < face_count(scene) < 0.12 * n_full
+    n_scene = face_count(lod_meshes(r1.mj_model, LOD_SCENE, cache_dir=tmp_path))
+    assert 0.05 * n_full < n_scene < 0.08 * n_full
     assert face_count(ghost) < 0.05 * n_full
     assert list(scene) == list(full) == list(ghost)
     for b, m in scene.items():
