@@ -1,7 +1,7 @@
 """Workbench responsiveness on the server: median wall time of one constraint edit on a
 41-candidate fan of the shipped R1 data, through a real tab (headless viser client): the GUI's
 answer (refilter + counts, flushed) and the scene's redraw sent by the tab's painter (which
-waits 40 ms for the answer to go first). What the user sees in a browser is
+waits 60 ms for the answer to go first). What the user sees in a browser is
 ``bench_app_browser.py``.
 
 Run: ``.venv/bin/python benchmarks/bench_app.py [--json] [--edits 20]``.

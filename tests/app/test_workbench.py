@@ -140,7 +140,7 @@ def test_play_advances_time(open_tab: Callable[[], Any]) -> None:
 def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
     """Moving the keep-out box back and forth across a 41-candidate fan (each edit strikes out
     or restores many curves) refilters, answers in the GUI and has sent the redrawn fan (the
-    painter's batch, which waits 40 ms for the GUI's answer to go first) in a median of under
+    painter's batch, which waits 60 ms for the GUI's answer to go first) in a median of under
     100 ms."""
     s = open_tab()
     s.load_episode(0)

@@ -30,7 +30,7 @@ class WorkbenchCfg:
     face_ratio: float = LOD_SCENE
     shadows: bool = False
     material: Literal["standard", "toon3", "toon5"] = "toon3"
-    scene_delay_s: float = 0.04
+    scene_delay_s: float = 0.06
     ckpt: Path = DEFAULT_CKPT
     k: int = 16
 

@@ -38,6 +38,13 @@ def _set(handle: Any, value: Any) -> None:
     handle.value = value
 
 
+def _text(md: viser.GuiMarkdownHandle, content: str) -> None:
+    """Set a markdown's content, sending nothing when it is unchanged (each message costs the
+    browser a re-render)."""
+    if md.content != content:
+        md.content = content
+
+
 def empty_figure() -> Any:
     """A blank plotly figure for the execution plot."""
     import plotly.graph_objects as go
@@ -344,9 +351,10 @@ class TabGui:
                 return
             task = st.task
             t_sat = st.episode.meta.get("t_sat_s") if st.episode is not None else None
-            self.task_md.content = (
+            _text(
+                self.task_md,
                 f"`{task.task_id}` {task.family}, T = {task.duration_s:.2f} s, "
-                f"t_sat = {'-' if t_sat is None else f'{t_sat:.2f} s'}, {len(st.fan)} candidates"
+                f"t_sat = {'-' if t_sat is None else f'{t_sat:.2f} s'}, {len(st.fan)} candidates",
             )
             self.time_slider.max = round(task.duration_s, 2)
             self.ghost_t.max = round(task.duration_s, 2)
@@ -357,9 +365,9 @@ class TabGui:
     def show_counts(self, st: TabState) -> None:
         """The fan's counts: ``N valid / K``, modes, ``survive: N``."""
         if st.counts is not None:
-            self.counts_md.content = st.counts.markdown(st.tolerance, len(st.constraints))
+            _text(self.counts_md, st.counts.markdown(st.tolerance, len(st.constraints)))
         n = len(st.constraints)
-        self.constraint_md.content = st.notes.get("constraints") or f"{n} constraint(s)"
+        _text(self.constraint_md, st.notes.get("constraints") or f"{n} constraint(s)")
 
     def show_selection(self, st: TabState) -> None:
         with self.quiet():
@@ -383,7 +391,7 @@ class TabGui:
             _set(self.time_txt, f"t = {t:.2f} s / {st.duration_s:.2f} s")
 
     def show_execution(self, note: str, figure: Any | None) -> None:
-        self.exec_md.content = note
+        _text(self.exec_md, note)
         if figure is not None:
             self.plot.figure = figure
 
@@ -397,7 +405,7 @@ class TabGui:
     def show_note(self, st: TabState, panel: str) -> None:
         """A panel's status line (``task``, ``execution``, ``state``)."""
         md = {"task": self.task_md, "execution": self.exec_md, "state": self.state_md}[panel]
-        md.content = st.notes.get(panel, "")
+        _text(md, st.notes.get(panel, ""))
 
     def show_constraints(self, st: TabState) -> None:
         """One folder of fields per constraint, in order; fields show the state's values."""
@@ -425,14 +433,14 @@ class TabGui:
             _set(self.k_num, sp.k)
             _set(self.sample_seed, sp.seed)
         if sp.error:
-            self.sample_md.content = f"sampling failed: {sp.error}"
+            _text(self.sample_md, f"sampling failed: {sp.error}")
         elif sp.result is None:
-            self.sample_md.content = "sampling ..." if sp.busy else "no samples yet"
+            _text(self.sample_md, "sampling ..." if sp.busy else "no samples yet")
         elif not sp.drawn:
-            self.sample_md.content = f"drawing {sp.result.n_samples} samples ..."
+            _text(self.sample_md, f"drawing {sp.result.n_samples} samples ...")
         else:
-            self.sample_md.content = sample_markdown(st)
-        self.stages_md.content = stages_markdown(st)
+            _text(self.sample_md, sample_markdown(st))
+        _text(self.stages_md, stages_markdown(st))
 
     def editor(self, label: str) -> ConstraintFields:
         """The fields of the constraint labelled ``label``."""

@@ -115,7 +115,7 @@ class ScenePainter(KeyedWorker):
         delay_s: the delay [s]; it lets the GUI's own batch reach the browser and be painted.
     """
 
-    def __init__(self, api: viser.ViserServer | viser.ClientHandle, delay_s: float = 0.04) -> None:
+    def __init__(self, api: viser.ViserServer | viser.ClientHandle, delay_s: float = 0.06) -> None:
         self.api = api
         super().__init__("scene-painter", delay_s)
 
