@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 import viser
@@ -20,12 +21,14 @@ from ambit_lab.planner.fan import (
     tolerance_index,
     violation_segments,
 )
+from ambit_lab.viz.lines import simplify_polyline
 
 VALID_RGB = (40, 170, 80)  # valid at the chosen tolerance
 INVALID_RGB = (230, 130, 40)  # executed, but not valid at the chosen tolerance
 STRUCK_RGB = (150, 150, 150)  # violates a test-time constraint (struck out)
 VIOLATION_RGB = (220, 20, 30)  # the samples where a struck-out curve violates
 SELECTED_RGB = (30, 110, 255)  # the selected candidate
+CURVE_TOL_M = 5e-4  # a drawn tube's axis stays within this of the curve's samples [m]
 
 
 def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 6) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +69,32 @@ def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 6) -> tuple[np.n
     return verts.astype(np.float32), faces.astype(np.int32)
 
 
+def violation_mesh(
+    p_world: np.ndarray, violating: np.ndarray, radius_m: float, sides: int = 5
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """One mesh of tubes along the stretches of K curves (K, N, 3) [m] where a sample violates
+    (``violating``: (K, N)), each stretch from the sample before the first violating one to the
+    sample after the last; None when nothing violates. (A mesh, not line segments: in software
+    WebGL a few hundred fat-line segments cost tens of ms per frame, a mesh next to nothing.)"""
+    seg = violating[:, 1:] | violating[:, :-1]  # (K, N-1) segment n joins samples n, n+1
+    verts: list[np.ndarray] = []
+    faces: list[np.ndarray] = []
+    offset = 0
+    for k in np.flatnonzero(seg.any(axis=1)):
+        on = np.concatenate([[False], seg[k], [False]]).astype(np.int8)
+        starts = np.flatnonzero(np.diff(on) == 1)
+        ends = np.flatnonzero(np.diff(on) == -1)  # run of segments [start, end)
+        for a, b in zip(starts, ends, strict=True):
+            run = p_world[k, a : b + 1]
+            v, f = tube_mesh(run[simplify_polyline(run, CURVE_TOL_M)], radius_m, sides)
+            verts.append(v)
+            faces.append(f + offset)
+            offset += len(v)
+    if not verts:
+        return None
+    return np.concatenate(verts), np.concatenate(faces)
+
+
 def fan_styles(
     valid: np.ndarray, mask: np.ndarray, selected: int | None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -82,14 +111,41 @@ def fan_styles(
     return rgb, opacity
 
 
+SAMPLE_RGB = (150, 60, 200)  # a sample that passes the filters
+SAMPLE_FAILED_RGB = (120, 20, 20)  # a sample that failed verification
+CHOSEN_RGB = (245, 170, 0)  # the sample the selector chose
+
+
+SAMPLE_STRUCK_RGB = (215, 215, 215)  # a sample struck out by a constraint (pale)
+
+
+def sample_styles(
+    feasible: np.ndarray, failed: np.ndarray, chosen: int | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Colours (K, 3) uint8 and opacities (K,) of sampled curves: passing the filters purple,
+    struck out pale grey and faint, failed verification dark red, the chosen one amber."""
+    rgb = np.where(feasible[:, None], SAMPLE_RGB, SAMPLE_STRUCK_RGB).astype(np.uint8)
+    opacity = np.where(feasible, 0.9, 0.3)
+    rgb[failed] = SAMPLE_FAILED_RGB
+    if chosen is not None and 0 <= chosen < len(feasible):
+        rgb[chosen] = CHOSEN_RGB
+        opacity[chosen] = 1.0
+    return rgb, opacity
+
+
 class FanView:
     """A fan in a viser scene: one clickable tube per candidate under ``prefix`` and one
     line-segment node for the violating samples.
+
+    Each curve is simplified to :data:`CURVE_TOL_M` before it becomes a tube (a 117-sample
+    curve keeps about a fifth of its points), so the fan costs little to render without a GPU.
 
     Args:
         api: the server or one client (a per-client scene).
         prefix: scene-tree prefix.
         radius_m: tube radius [m].
+        sides: vertices per tube ring.
+        material: viser's mesh material.
     """
 
     def __init__(
@@ -97,12 +153,18 @@ class FanView:
         api: viser.ViserServer | viser.ClientHandle,
         prefix: str = "/fan",
         radius_m: float = 0.0025,
+        sides: int = 5,
+        material: Literal["standard", "toon3", "toon5"] = "toon3",
     ) -> None:
         self.api = api
         self.prefix = prefix.rstrip("/")
         self.radius_m = radius_m
+        self.sides = sides
+        self.material: Literal["standard", "toon3", "toon5"] = material
         self.tubes: list[viser.MeshHandle] = []
-        self.violations: viser.LineSegmentsHandle | None = None
+        self.violations: viser.MeshHandle | None = None
+        self._p = np.zeros((0, 0, 3))  # (K, N, 3) the curves drawn
+        self._violating = np.zeros((0, 0), dtype=bool)
         self._pick: list[Callable[[int], None]] = []
         self._rgb = np.zeros((0, 3), dtype=np.uint8)
         self._opacity = np.zeros(0)
@@ -120,43 +182,67 @@ class FanView:
 
     def show(self, fan: Fan) -> None:
         """Replace the drawn fan by ``fan`` (sends its geometry once)."""
+        self.show_curves(fan.p_world_pelvis)
+
+    def show_curves(self, p_world_pelvis: np.ndarray) -> None:
+        """Replace the drawn curves by K pelvis curves (K, N, 3) [m] (geometry sent once)."""
         self.clear()
+        self._p = np.asarray(p_world_pelvis, dtype=float)
         scene = self.api.scene
         with self.api.atomic():
-            for k in range(len(fan)):
-                v, f = tube_mesh(fan.p_world_pelvis[k], self.radius_m)
+            for k in range(len(p_world_pelvis)):
+                p = p_world_pelvis[k]
+                v, f = tube_mesh(p[simplify_polyline(p, CURVE_TOL_M)], self.radius_m, self.sides)
                 tube = scene.add_mesh_simple(
-                    f"{self.prefix}/curves/{k:02d}", v, f, color=VALID_RGB, opacity=1.0
+                    f"{self.prefix}/curves/{k:02d}",
+                    v,
+                    f,
+                    color=VALID_RGB,
+                    opacity=1.0,
+                    material=self.material,
+                    cast_shadow=False,
+                    receive_shadow=False,
                 )
                 tube.on_click(self._clicked(k))
                 self.tubes.append(tube)
-        self._rgb = np.zeros((len(fan), 3), dtype=np.uint8)
-        self._opacity = np.full(len(fan), -1.0)
+        self._rgb = np.zeros((len(p_world_pelvis), 3), dtype=np.uint8)
+        self._opacity = np.full(len(p_world_pelvis), -1.0)
 
     def restyle(
-        self, rgb: np.ndarray, opacity: np.ndarray, violation_segs: np.ndarray | None = None
+        self, rgb: np.ndarray, opacity: np.ndarray, violating: np.ndarray | None = None
     ) -> None:
         """Set the curves' colours (K, 3) and opacities (K,), sending only those that changed,
-        and draw the violating segments (S, 2, 3) [m] in red."""
-        scene = self.api.scene
+        and draw in red where samples violate a constraint (``violating``: (K, N); None: none)."""
+        if len(rgb) != len(self.tubes):
+            raise ValueError(f"restyle: {len(rgb)} colours for {len(self.tubes)} curves")
         with self.api.atomic():
             for k, tube in enumerate(self.tubes):
                 if not np.array_equal(rgb[k], self._rgb[k]):
                     tube.color = (int(rgb[k, 0]), int(rgb[k, 1]), int(rgb[k, 2]))
                 if opacity[k] != self._opacity[k]:
                     tube.opacity = float(opacity[k])
-            if violation_segs is not None and len(violation_segs):
-                self.violations = scene.add_line_segments(
-                    f"{self.prefix}/violations",
-                    violation_segs,
-                    VIOLATION_RGB,
-                    thickness=2.5 * self.radius_m,
-                )
-            elif self.violations is not None:
-                self.violations.remove()
-                self.violations = None
+            self._draw_violations(violating)
         self._rgb = rgb.copy()
         self._opacity = opacity.copy()
+
+    def _draw_violations(self, violating: np.ndarray | None) -> None:
+        mask = np.zeros(self._p.shape[:2], dtype=bool) if violating is None else violating
+        if np.array_equal(mask, self._violating):
+            return  # unchanged: nothing to send
+        self._violating = mask.copy()
+        if self.violations is not None:
+            self.violations.remove()
+            self.violations = None
+        mesh = violation_mesh(self._p, mask, 1.6 * self.radius_m, self.sides)
+        if mesh is not None:
+            self.violations = self.api.scene.add_mesh_simple(
+                f"{self.prefix}/violations",
+                *mesh,
+                color=VIOLATION_RGB,
+                material=self.material,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
 
     def clear(self) -> None:
         """Remove every node of the fan."""
@@ -166,10 +252,15 @@ class FanView:
         if self.violations is not None:
             self.violations.remove()
             self.violations = None
+        self._violating = np.zeros((0, 0), dtype=bool)
 
 
 __all__ = [
+    "CHOSEN_RGB",
     "INVALID_RGB",
+    "SAMPLE_FAILED_RGB",
+    "SAMPLE_RGB",
+    "SAMPLE_STRUCK_RGB",
     "SELECTED_RGB",
     "STRUCK_RGB",
     "TOLERANCE_NAMES",
@@ -180,7 +271,9 @@ __all__ = [
     "FanView",
     "default_keep_out_box",
     "fan_styles",
+    "sample_styles",
     "tolerance_index",
     "tube_mesh",
+    "violation_mesh",
     "violation_segments",
 ]
