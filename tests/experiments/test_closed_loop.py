@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -53,7 +54,7 @@ def test_paired_counts_on_a_built_case() -> None:
 
 
 def test_failure_breakdown_counts_first_failures_in_a_fixed_order() -> None:
-    rs = [
+    rs: list[dict[str, Any]] = [
         {"first_failure_mild": "no_fall"},
         {"first_failure_mild": "hands_within_tolerance"},
         {"first_failure_mild": "no_fall"},

@@ -50,6 +50,7 @@ def test_report_reads_the_files_and_applies_the_rules(tmp_path: Path) -> None:
         "**H3** (preview lets the planner succeed more and recruit earlier): not shown at "
         "this scale" in build_report(tmp_path)
     )
-    table["table"]["rows"][0]["success_mild"] = _est(0.92, 0.85, 0.97)
+    rows: list[dict] = table["table"]["rows"]  # type: ignore[index]
+    rows[0]["success_mild"] = _est(0.92, 0.85, 0.97)
     (tmp_path / "e4" / "table_e4.json").write_text(json.dumps(table))
     assert "recruit earlier): holds" in build_report(tmp_path)
