@@ -72,14 +72,19 @@ def _floor_app() -> Iterator[viser.ViserServer]:
 #: Resolves once the page has had SETTLE_FRAMES consecutive animation frames shorter than
 #: SETTLE_FRAME_MS, i.e. the 3-D view is not rendering (an idle frame takes ~17 ms, a rendered
 #: workbench frame 80-120 ms in software WebGL).
+#: A scene whose frames take longer than viser's 1 s render heartbeat never settles: then the
+#: wait gives up after SETTLE_TIMEOUT_MS.
 SETTLE_FRAMES = 6
 SETTLE_FRAME_MS = 40
+SETTLE_TIMEOUT_MS = 20_000
 SETTLE_JS = f"""() => new Promise(done => {{
   let n = 0, last = performance.now();
+  const t0 = last;
   const tick = t => {{
     n = t - last < {SETTLE_FRAME_MS} ? n + 1 : 0;
     last = t;
-    if (n >= {SETTLE_FRAMES}) done(); else requestAnimationFrame(tick);
+    if (n >= {SETTLE_FRAMES} || t - t0 > {SETTLE_TIMEOUT_MS}) done();
+    else requestAnimationFrame(tick);
   }};
   requestAnimationFrame(tick);
 }})"""

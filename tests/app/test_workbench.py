@@ -102,6 +102,20 @@ def test_two_tabs_keep_separate_state(open_tab: Callable[[], Any]) -> None:
     assert a.state.counts is not b.state.counts and a.state.counts != b.state.counts
 
 
+def test_clicking_a_curve_selects_its_candidate(open_tab: Callable[[], Any]) -> None:
+    """A click on candidate 7's tube (its scene callback) selects candidate 7: the state, the
+    candidate dropdown and the execution shown."""
+    s = open_tab()
+    s.load_episode(18)
+    assert s.wait_idle()
+    tube = s.scene.fan_view.tubes[7]
+    for entry in tube._impl.click_cb:  # what viser runs on a click on that node
+        entry.callback(None)
+    assert s.state.selected == 7
+    assert s.gui.candidate_dd.value == s.fan.label(7)
+    assert s.state.execution is not None and s.state.execution.label.startswith("candidate 07")
+
+
 def test_save_and_load_restore_the_tab(open_tab: Callable[[], Any], tmp_path: Path) -> None:
     """Saving a tab's state and loading it in a fresh tab restores episode, tolerance,
     constraints, selection and the surviving count."""

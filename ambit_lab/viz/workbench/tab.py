@@ -68,6 +68,7 @@ class Tab:
         labels = [data.episode_label(i) for i in indices]
         self._label_to_episode = dict(zip(labels, indices, strict=True))
         self.scene = TabScene(api, rob, data.support_polygon_xy, self.cfg, self.move_box)
+        self.scene.fan_view.on_pick(self.select)  # a click on a curve selects its candidate
         self.gui = TabGui(api, self, labels)
         self.jobs = KeyedWorker("tab-jobs")
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
