@@ -255,10 +255,10 @@ def episode_run_metrics(job: RunJob) -> dict[str, Any]:
     torch.set_num_threads(1)
     robot = _robot(job.robot)
     task = task_from_dict(job.task)
-    t0 = time.perf_counter()
-    rec, s = run_method(robot, task, method_cfg(job.spec, job.seed))
-    wall = time.perf_counter() - t0
     t_sat, growth = _frozen_growth(robot, task)
+    t0 = time.perf_counter()
+    rec, s = run_method(robot, task, method_cfg(job.spec, job.seed), t_sat_s=t_sat)
+    wall = time.perf_counter() - t0
     err = rec.err_pos_m.max(axis=1)  # (N,) larger hand error [m]
     near = np.abs(rec.t_s - t_sat) <= BOUNDARY_WINDOW_S
     after = rec.t_s >= t_sat

@@ -20,20 +20,16 @@ from ambit_lab.experiments.closed_loop import (
     write_runs_jsonl,
 )
 from ambit_lab.experiments.closed_loop_table import closed_loop_table
+from ambit_lab.experiments.e1e2 import MODEL_FILES
 from ambit_lab.experiments.exceptions import ExperimentInputError
 from ambit_lab.experiments.heldout import HeldoutSet, default_heldout, load_heldout
 from ambit_lab.experiments.scale import get_scale
 from ambit_lab.parallel import Executor
 from ambit_lab.provenance import REPO, provenance
 
-#: Model name -> the shipped checkpoint of a robot (``data/models/<robot>_<file>``).
-SHIPPED = {
-    "cvae": "cvae.pt",
-    "cvae_nopreview": "cvae_nopreview.pt",
-    "flow": "flow.pt",
-    "regressor": "regressor.pt",
-    "b3": "b3.pt",
-}
+#: Model name -> checkpoint file: the strategy models of ``ambit exp train-models`` and B3
+#: (shipped as ``data/models/<robot>_<file>``).
+SHIPPED = {**MODEL_FILES, "b3": "b3.pt"}
 
 
 def shipped_models(robot: str) -> dict[str, Path]:

@@ -50,6 +50,7 @@ from ambit_lab.planner.constraints import (
     TorsoObstacle,
     WaistRange,
 )
+from ambit_lab.planner.runtime import trajectory_violation
 
 TABLE_JSON = "table_e3.json"
 TABLE_MD = "table_e3.md"
@@ -123,7 +124,6 @@ def shift_binding(
     from ambit_lab.oracle.dataset import done_episodes, read_episode
 
     files = done_episodes(Path(data))
-    wq = robot.index.waist_q
     col = tolerance_column(tolerance)
     shifts = e3_shifts(robot)
     removed: dict[str, list[float]] = {k: [] for k in shifts}
@@ -135,9 +135,7 @@ def shift_binding(
             ok = 0
             for c in valid:
                 q = ep.exec_q[c]
-                q = q[np.isfinite(q[:, 0])]
-                R = np.stack([pin.Quaternion(x[3:7]).toRotationMatrix() for x in q])[None]
-                ok += float(cs.violation_samples(q[None, :, :3], R, q[None, :, wq])[0]) <= 0.0
+                ok += trajectory_violation(q[np.isfinite(q[:, 0])], robot, cs) <= 0.0
             removed[name].append(1.0 - ok / max(len(valid), 1))
             solvable[name] += int(ok > 0)
     return {

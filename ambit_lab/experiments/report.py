@@ -14,6 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from ambit_lab.experiments.closed_loop_stats import fmt_est
+from ambit_lab.experiments.e0 import FIGURES as E0_FIGURES
+from ambit_lab.experiments.e0 import PAPER as E0_PAPER
+from ambit_lab.experiments.e3 import PAPER as E3_PAPER
 
 NOT_YET = "not yet measured"
 
@@ -60,24 +63,9 @@ def _e0(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
     path = res / sub / f"e0_{robot}_main.json"
     d = _load(path)
     t = _Table(f"E0, {robot.upper()}: the valid strategy set (mild)", str(path))
-    paper = {"r1": (11.3, 0.52, 9.2, 0.92, 0.33, 4.3), "g1": (9.5, 0.57, 9.0, 0.89, None, 4.3)}
-    keys = (
-        "valid_per_episode_mean",
-        "unsolvable_share",
-        "distinct_per_solvable_mean",
-        "multimodal_share_of_solvable",
-        "silhouette_k2",
-        "twonn_dimension",
-    )
-    labels = (
-        "valid candidates per episode (of 41)",
-        "unsolvable share",
-        "distinct strategies per solvable episode",
-        "multimodal share of solvable",
-        "silhouette at k = 2",
-        "TwoNN intrinsic dimension",
-    )
-    for k, label, p in zip(keys, labels, paper[robot], strict=True):
+    paper = E0_PAPER.get(robot, {})
+    for k, label in E0_FIGURES:
+        p = paper.get(k)
         t.add(label, NOT_YET if d is None else _num(d["mild"][k]), "" if p is None else str(p))
     if d is not None:
         t.add("episodes", str(d["episodes"]), "3000")
@@ -192,14 +180,8 @@ def _e3(res: Path) -> tuple[str, dict[str, Any] | None]:
         "in tracker (paper: the first three)",
         str(path),
     )
-    paper = {
-        "torso": "0.86 / 0.74 / 0.78",
-        "keepout": "0.87 / 0.74 / 0.78",
-        "waist": "0.87 / 0.74 / 0.78",
-        "lean": "0.67 / 0.61 / 0.67",
-        "payload": "0.61 / 0.43 / 0.58",
-    }
-    for shift, p in paper.items():
+    for shift, paper in E3_PAPER.items():
+        p = " / ".join(f"{paper[m][0]:.2f}" for m in ("ours", "b1", "b4"))
         cells = [rows.get(f"{shift}__{m}") for m in ("ours", "b1", "b4", "ours_bounds")]
         ours = " / ".join(NOT_YET if c is None else _num(c["success_mild"]["mean"]) for c in cells)
         t.add(shift, ours, p)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -68,16 +69,7 @@ def run(
     if not h.tuning:
         raise ExperimentInputError("the held-out file has no tuning episodes")
     n = cfg.episodes if cfg.episodes is not None else len(h.tuning)
-    # the tuning episodes stand in for the test list of the runner
-    tuning = type(h)(
-        robot=h.robot,
-        test=h.tuning[:n],
-        tuning=(),
-        tasks=h.tasks,
-        info=h.info,
-        sha256=h.sha256,
-        data=h.data,
-    )
+    tuning = replace(h, test=h.tuning[:n], tuning=())  # stands in for the test list
     result = run_closed_loop("tune", root, tuning_rows(), cfg, progress=progress, heldout=tuning)
     chosen = choose(result["table"])
     result["rule"] = RULE

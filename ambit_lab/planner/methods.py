@@ -87,9 +87,12 @@ def _sampler(cfg: MethodCfg, robot: Robot, kind: str | None) -> Sampler:
     return sampler
 
 
-def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord, dict[str, Any]]:
+def run_method(
+    robot: Robot, task: Task, cfg: MethodCfg, *, t_sat_s: float | None = None
+) -> tuple[RolloutRecord, dict[str, Any]]:
     """Run one method on one task in full dynamics; the record and a JSON-ready summary
-    (validity per tolerance, the runtime's counts and latencies, the executed constraints)."""
+    (validity per tolerance, the runtime's counts and latencies, the executed constraints).
+    ``t_sat_s``: the task's frozen-body t_sat when the caller has it (else computed here)."""
     changes = cfg.changes()
     extra: dict[str, Any] = {"method": cfg.method}
     if cfg.method in ("ambit", "b2"):
@@ -161,7 +164,7 @@ def run_method(robot: Robot, task: Task, cfg: MethodCfg) -> tuple[RolloutRecord,
         model = B3Model.load(cfg.ckpt, robot=robot.name)
         rec, info = run_b3(robot, task, model, seed=cfg.seed, changes=changes)
         extra |= info
-    t_sat, _ = frozen_body_t_sat_s(robot, task)
+    t_sat = frozen_body_t_sat_s(robot, task)[0] if t_sat_s is None else t_sat_s
     summary = rollout_summary(rec, robot, t_sat)
     summary["constraints"] = executed_constraints(rec, robot, cfg.constraints) | {
         "n": len(cfg.constraints)

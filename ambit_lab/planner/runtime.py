@@ -167,12 +167,16 @@ def executed_constraints(
     worst summed violation ([m] / [rad])."""
     if not len(constraints):
         return {"satisfied": True, "violation": 0.0}
-    q = record.q
-    p = q[None, :, :3]
-    R = np.stack([pin.Quaternion(x[3:7]).toRotationMatrix() for x in q])[None]
-    w = q[None, :, robot.index.waist_q]
-    viol = float(constraints.violation_samples(p, R, w)[0])
+    viol = trajectory_violation(record.q, robot, constraints)
     return {"satisfied": viol <= 0.0, "violation": viol}
+
+
+def trajectory_violation(q: np.ndarray, robot: Robot, constraints: ConstraintSet) -> float:
+    """The constraints' summed worst violation ([m] / [rad]) over configurations (N, nq)."""
+    R = np.stack([pin.Quaternion(x[3:7]).toRotationMatrix() for x in q])[None]
+    return float(
+        constraints.violation_samples(q[None, :, :3], R, q[None, :, robot.index.waist_q])[0]
+    )
 
 
 def _q_of(state: Any, waist_q: np.ndarray, q_home: np.ndarray) -> np.ndarray:
@@ -353,4 +357,5 @@ __all__ = [
     "RuntimeCfg",
     "RuntimeResult",
     "executed_constraints",
+    "trajectory_violation",
 ]
