@@ -11,6 +11,16 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Literal, TypeVar
 
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
 Executor = Literal["local", "ray"]
 EXECUTORS: tuple[str, ...] = ("local", "ray")
 R = TypeVar("R")
@@ -73,4 +83,23 @@ def stream(
     return _local(fn, jobs, workers)
 
 
-__all__ = ["EXECUTORS", "Executor", "stream"]
+def job_progress(
+    label: str, unit: str, console: Console, *, enabled: bool = True, extra: Sequence[str] = ()
+) -> Progress:
+    """The rich progress bar of a job stream: ``label``, bar, done/total, the rate field
+    (``{rate} <unit>/min``), each of ``extra`` (a field name, shown as ``<name> {value}``),
+    elapsed, ETA. Add the job with ``rate="-"`` and each extra field set."""
+    columns = [
+        TextColumn(label),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn(f"{{task.fields[rate]}} {unit}/min"),
+        *(TextColumn(f"{name} {{task.fields[{name}]}}") for name in extra),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    ]
+    return Progress(*columns, console=console, disable=not enabled)
+
+
+__all__ = ["EXECUTORS", "Executor", "job_progress", "stream"]

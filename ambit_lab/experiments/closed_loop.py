@@ -47,9 +47,9 @@ from ambit_lab.control.tolerance import TOLERANCE_NAMES
 from ambit_lab.control.track import frozen_body_t_sat_s
 from ambit_lab.experiments.exceptions import ExperimentInputError, ResumeMismatchError
 from ambit_lab.experiments.heldout import HeldoutSet
-from ambit_lab.model import Robot, load_robot
+from ambit_lab.model import Robot, shared_robot
 from ambit_lab.oracle.dataset import episode_seed
-from ambit_lab.parallel import Executor, stream
+from ambit_lab.parallel import Executor, job_progress, stream
 from ambit_lab.planner.constraints import ConstraintSet
 from ambit_lab.planner.latency import LatencyCfg
 from ambit_lab.planner.methods import MethodCfg, run_method
@@ -239,21 +239,12 @@ def _frozen_growth(robot: Robot, task: Any) -> tuple[float, float]:
     return t_sat, float((err[k1] - err[k0]) / (t[k1] - t[k0]))
 
 
-_ROBOTS: dict[str, Robot] = {}
-
-
-def _robot(name: str) -> Robot:
-    if name not in _ROBOTS:
-        _ROBOTS[name] = load_robot(name)
-    return _ROBOTS[name]
-
-
 def episode_run_metrics(job: RunJob) -> dict[str, Any]:
     """Run one job in full dynamics and return its JSON-ready result (module docstring)."""
     import torch
 
     torch.set_num_threads(1)
-    robot = _robot(job.robot)
+    robot = shared_robot(job.robot)
     task = task_from_dict(job.task)
     t_sat, growth = _frozen_growth(robot, task)
     t0 = time.perf_counter()
@@ -366,14 +357,6 @@ def execute(
 ) -> dict[str, Any]:
     """Run the unfinished jobs (resume), writing each result as it arrives; timing figures."""
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
 
     removed = clean_partial(out)
     todo = [j for j in jobs if not _finished(j)]
@@ -383,17 +366,8 @@ def execute(
             f"resuming: {len(jobs) - len(todo)} of {len(jobs)} episode-runs on disk, skipped; "
             f"{removed} partial files removed"
         )
-    columns = [
-        TextColumn(name),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[rate]} runs/min"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    ]
     t0 = time.perf_counter()
-    with Progress(*columns, console=console, disable=not progress) as bar:
+    with job_progress(name, "runs", console, enabled=progress) as bar:
         tid = bar.add_task(name, total=len(todo), rate="-")
         for i, (job, res) in enumerate(
             stream(_work, [(j,) for j in todo], executor=executor, workers=workers), 1

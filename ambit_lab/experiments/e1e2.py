@@ -56,13 +56,13 @@ from ambit_lab.experiments.metrics import (
 )
 from ambit_lab.experiments.scale import get_scale
 from ambit_lab.learn import Checkpoint, Sampler, load_checkpoint
-from ambit_lab.model import Robot, load_robot
+from ambit_lab.model import shared_robot
 from ambit_lab.oracle.dataset import done_episodes, episode_seed, read_episode
 from ambit_lab.oracle.dedup import DEDUP_THRESHOLD
 from ambit_lab.oracle.descriptors import N_DESCRIPTORS, descriptor
 from ambit_lab.oracle.episode import CRITERIA, EpisodeResult
 from ambit_lab.oracle.exceptions import OracleInputError
-from ambit_lab.parallel import stream
+from ambit_lab.parallel import job_progress, stream
 from ambit_lab.provenance import provenance
 from ambit_lab.tasks import task_from_dict
 from ambit_lab.tasks.atomic import atomic_savez, remove_temporaries
@@ -281,14 +281,7 @@ class EpisodeEval:
         return cls(**arrays, meta=meta)
 
 
-_ROBOTS: dict[str, Robot] = {}
 _SAMPLERS: dict[str, Sampler] = {}
-
-
-def _robot(name: str) -> Robot:
-    if name not in _ROBOTS:
-        _ROBOTS[name] = load_robot(name)
-    return _ROBOTS[name]
 
 
 def _sampler(path: str) -> Sampler:
@@ -304,7 +297,7 @@ def evaluate_episode(job: Job) -> EpisodeEval:
 
     torch.set_num_threads(1)
     t_start = time.perf_counter()
-    robot = _robot(job.robot)
+    robot = shared_robot(job.robot)
     sampler = _sampler(job.ckpt_path)
     task = task_from_dict(job.task)
     batch = sampler.sample(task, job.k, t0_s=job.t0_s, seed=job.seed)
@@ -724,14 +717,6 @@ def run_e1e2(
         The table (as written to ``table_e1e2.json``).
     """
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
 
     from ambit_lab.experiments.figures import e1_fan_figure
 
@@ -753,18 +738,9 @@ def run_e1e2(
             f"disk, skipped; {removed} partial files removed"
         )
     n_rollouts = sum(j.k for j in todo)
-    columns = [
-        TextColumn("e1e2"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[rate]} rollouts/min"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    ]
     done_rollouts = 0
     t_jobs = time.perf_counter()
-    with Progress(*columns, console=console, disable=not progress) as bar:
+    with job_progress("e1e2", "rollouts", console, enabled=progress) as bar:
         task_id = bar.add_task("e1e2", total=len(todo), rate="-")
         for job, ev in stream(_work, [(j,) for j in todo], workers=cfg.workers):
             ev.save(Path(job.path))

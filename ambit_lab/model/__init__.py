@@ -12,7 +12,7 @@ from ambit_lab.model.exceptions import (
 )
 from ambit_lab.model.indexing import IndexMap
 from ambit_lab.model.mujoco_scene import TIMESTEP_S, SceneOptions
-from ambit_lab.model.robot import Robot, load_robot
+from ambit_lab.model.robot import Robot, load_robot, shared_robot
 
 __all__ = [
     "GROUP_SIZES",
@@ -32,5 +32,6 @@ __all__ = [
     "load_robot_cfg",
     "resolve_asset_dir",
     "robot_names",
+    "shared_robot",
     "verify_assets",
 ]

@@ -170,3 +170,14 @@ def load_robot(name: str, *, options: SceneOptions | None = None) -> Robot:
     """
     cfg = load_robot_cfg(name)
     return Robot(cfg, resolve_asset_dir(cfg), options)
+
+
+_SHARED: dict[str, Robot] = {}
+
+
+def shared_robot(name: str) -> Robot:
+    """The robot ``name`` with default options, loaded once per process (worker processes of
+    the oracle and the experiment runners reuse it across jobs; never mutate it)."""
+    if name not in _SHARED:
+        _SHARED[name] = load_robot(name)
+    return _SHARED[name]

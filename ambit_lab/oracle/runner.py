@@ -14,17 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from ambit_lab.control.tolerance import tolerance_column
-from ambit_lab.model import Robot, load_robot
+from ambit_lab.model import shared_robot
 from ambit_lab.oracle.dataset import (
     check_resumable,
     clean_partial,
@@ -36,22 +28,14 @@ from ambit_lab.oracle.dataset import (
     write_manifest,
 )
 from ambit_lab.oracle.episode import EpisodeResult, OracleCfg, run_episode
-from ambit_lab.parallel import Executor, stream
+from ambit_lab.parallel import Executor, job_progress, stream
 from ambit_lab.tasks import Shard, Task
-
-_ROBOT: dict[str, Robot] = {}
-
-
-def _robot(name: str) -> Robot:
-    if name not in _ROBOT:
-        _ROBOT[name] = load_robot(name)
-    return _ROBOT[name]
 
 
 def _work(
     robot_name: str, episode: int, task: Task, seed: int, cfg: OracleCfg
 ) -> tuple[int, EpisodeResult]:
-    return episode, run_episode(_robot(robot_name), task, seed, cfg)
+    return episode, run_episode(shared_robot(robot_name), task, seed, cfg)
 
 
 @dataclass(frozen=True)
@@ -116,16 +100,7 @@ def run_oracle(
             f"resuming: {len(skipped)} of {len(episodes)} episodes already on disk, "
             f"skipped; {len(removed)} partial files removed"
         )
-    columns = [
-        TextColumn("oracle"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[rate]} ep/min"),
-        TextColumn("valid {task.fields[valid]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    ]
-    with Progress(*columns, console=console, disable=not progress) as bar:
+    with job_progress("oracle", "ep", console, enabled=progress, extra=("valid",)) as bar:
         job = bar.add_task("oracle", total=len(jobs), rate="-", valid="-")
         for episode, result in results:
             write_episode(root, episode, result)
