@@ -19,6 +19,7 @@ from ambit_lab.experiments.e0 import PAPER as E0_PAPER
 from ambit_lab.experiments.e3 import PAPER as E3_PAPER
 
 NOT_YET = "not yet measured"
+METHODS3 = ("ours", "b1", "b4")  # the E3 columns the paper reports
 
 
 def _load(path: Path) -> dict[str, Any] | None:
@@ -171,20 +172,31 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
     return t.text(), d
 
 
-def _e3(res: Path) -> tuple[str, dict[str, Any] | None]:
-    path = res / "e3" / "table_e3.json"
+#: Paper Sec. V-E: the G1 under the five shifts (Table V's order), mild, ours / B1 / B4.
+PAPER_G1_E3: dict[str, tuple[float, float, float]] = {
+    "torso": (0.90, 0.53, 0.65),
+    "keepout": (0.90, 0.53, 0.65),
+    "waist": (0.90, 0.53, 0.63),
+    "lean": (0.78, 0.50, 0.58),
+    "payload": (0.77, 0.39, 0.54),
+}
+
+
+def _e3(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
+    path = res / sub / "table_e3.json"
     d = _load(path)
     rows = _rows_by_name(d)
+    n = "" if d is None else f", {d['episodes']} episodes x {d['seeds']} seed(s), {d['scale']}"
     t = _Table(
-        "E3, R1: success at mild under the five shifts, ours (CVAE) / B1 / B4 / ours + bounds "
-        "in tracker (paper: the first three)",
+        f"E3, {robot.upper()}: success at mild under the five shifts, ours (CVAE) / B1 / B4 / "
+        f"ours + bounds in tracker (paper: the first three){n}",
         str(path),
     )
     for shift, paper in E3_PAPER.items():
-        p = " / ".join(f"{paper[m][0]:.2f}" for m in ("ours", "b1", "b4"))
-        cells = [rows.get(f"{shift}__{m}") for m in ("ours", "b1", "b4", "ours_bounds")]
+        vals = PAPER_G1_E3[shift] if robot == "g1" else tuple(paper[m][0] for m in METHODS3)
+        cells = [rows.get(f"{shift}__{m}") for m in (*METHODS3, "ours_bounds")]
         ours = " / ".join(NOT_YET if c is None else _num(c["success_mild"]["mean"]) for c in cells)
-        t.add(shift, ours, p)
+        t.add(shift, ours, " / ".join(f"{v:.2f}" for v in vals))
     return t.text(), d
 
 
@@ -253,8 +265,14 @@ def _verdicts(e0: Any, e1e2: Any, e4: Any, e3: Any) -> list[str]:
         )
     else:
         out.append(f"- **H3** (preview helps in closed loop): {NOT_YET}.")
+    out += _h4_line(e3, "")
+    return out
+
+
+def _h4_line(e3: dict[str, Any] | None, robot: str) -> list[str]:
+    """H4's verdict line (``robot``: a prefix naming the robot, "" for the R1's headline)."""
     rows3 = _rows_by_name(e3)
-    shifts = ("torso", "keepout", "waist", "lean", "payload")
+    shifts = tuple(E3_PAPER)
     parts = []
     for method, label in (
         ("ours", "ours (selection alone, as the paper)"),
@@ -265,17 +283,15 @@ def _verdicts(e0: Any, e1e2: Any, e4: Any, e3: Any) -> list[str]:
         if len(full) == len(shifts):
             wins = sum(a["success_mild"]["mean"] >= b["success_mild"]["mean"] for a, b in full)
             parts.append((label, wins))
-    if parts:
-        wins0 = parts[0][1]
-        verdict = "holds" if wins0 == len(shifts) else "does not hold on every shift"
-        detail = "; ".join(f"{lab}: {w} of 5" for lab, w in parts)
-        out.append(
-            f"- **H4** (constraints unseen in training are honoured by selection): {verdict} by "
-            f"the rule *ours is at least B1 on all five shifts at mild*: {detail}."
-        )
-    else:
-        out.append(f"- **H4** (zero-shot constraint shift): {NOT_YET}.")
-    return out
+    name = f"**H4, {robot}**" if robot else "**H4**"
+    if not parts:
+        return [f"- {name} (zero-shot constraint shift): {NOT_YET}."]
+    verdict = "holds" if parts[0][1] == len(shifts) else "does not hold on every shift"
+    detail = "; ".join(f"{lab}: {w} of 5" for lab, w in parts)
+    return [
+        f"- {name} (constraints unseen in training are honoured by selection): {verdict} by "
+        f"the rule *ours is at least B1 on all five shifts at mild*: {detail}."
+    ]
 
 
 def _pct(x: float | None) -> str:
@@ -297,10 +313,11 @@ def build_report(results: Path) -> str:
     e0_text, e0 = _e0(results, "r1", "e0")
     e1_text, e1e2 = _e1e2(results)
     e4_text, e4 = _e4(results, "r1", "e4")
-    e3_text, e3 = _e3(results)
+    e3_text, e3 = _e3(results, "r1", "e3")
     e5_text, _ = _e5(results)
     g1_e0, _ = _e0(results, "g1", "g1")
     g1_e4, _ = _e4(results, "g1", "g1")
+    g1_e3, g1_e3_d = _e3(results, "g1", "g1/e3")
     parts += ["## Claims", "", *_verdicts(e0, e1e2, e4, e3), ""]
     notes = results / "report_notes.md"
     if notes.is_file():
@@ -317,6 +334,8 @@ def build_report(results: Path) -> str:
         "",
         g1_e0,
         g1_e4,
+        g1_e3,
+        *_h4_line(g1_e3_d, "G1"),
     ]
     return "\n".join(parts) + "\n"
 
