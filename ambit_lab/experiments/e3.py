@@ -56,13 +56,14 @@ TABLE_JSON = "table_e3.json"
 TABLE_MD = "table_e3.md"
 FIGURE = "fig_e3.html"
 PAYLOAD = "payload"
-PAYLOAD_SWEEP_KG = (0.5, 0.75, 1.0)
+PAYLOAD_KG = 0.75  # the payload shift, on each wrist [kg]
+PAYLOAD_SWEEP_KG = (0.5, PAYLOAD_KG, 1.0)
 SHIFT_LABELS = {
     "torso": "torso obstacle",
     "keepout": "pelvis keep-out",
     "waist": "waist range reduced",
     "lean": "no forward lean",
-    PAYLOAD: "payload 0.75 kg",
+    PAYLOAD: f"payload {PAYLOAD_KG:g} kg",
 }
 METHOD_LABELS = {
     "ours": "ours (CVAE)",
@@ -164,7 +165,7 @@ def e3_rows(robot: Robot) -> list[Row]:
     rows = []
     for shift, label in SHIFT_LABELS.items():
         for m, mlabel in METHOD_LABELS.items():
-            payload = 0.75 if shift == PAYLOAD else 0.0
+            payload = PAYLOAD_KG if shift == PAYLOAD else 0.0
             paper = (
                 dict(zip(("mild", "strict"), PAPER[shift][m], strict=True))
                 if m in PAPER[shift]
@@ -180,7 +181,7 @@ def e3_rows(robot: Robot) -> list[Row]:
                 )
             )
     for kg in PAYLOAD_SWEEP_KG:
-        if kg == 0.75:
+        if kg == PAYLOAD_KG:
             continue
         for m in ("ours", "b1", "b4"):
             rows.append(
@@ -270,6 +271,7 @@ def run(
 
 __all__ = [
     "FIGURE",
+    "PAYLOAD_KG",
     "PAYLOAD_SWEEP_KG",
     "TABLE_JSON",
     "TABLE_MD",

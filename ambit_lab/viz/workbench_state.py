@@ -41,6 +41,8 @@ class WorkbenchState:
         ghost_t_s: time of the ghost configurations [s].
         playback_t_s: playback time [s].
         constraints: the test-time constraints.
+        payload_kg: a test-time payload on each wrist [kg] (0: none); files without it load
+            with none.
     """
 
     robot: str = "r1"
@@ -54,6 +56,7 @@ class WorkbenchState:
     ghost_t_s: float = 0.0
     playback_t_s: float = 0.0
     constraints: ConstraintSet = dataclasses.field(default_factory=ConstraintSet)
+    payload_kg: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (see :meth:`from_dict`)."""
@@ -90,10 +93,12 @@ class WorkbenchState:
             v = kw.get(key)
             if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
                 raise StateError(f"{key}: expected an integer or null; got {v!r}")
-        for key in ("ghost_t_s", "playback_t_s"):
+        for key in ("ghost_t_s", "playback_t_s", "payload_kg"):
             v = kw.get(key, 0.0)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                 raise StateError(f"{key}: expected a finite number; got {v!r}")
+        if kw.get("payload_kg", 0.0) < 0:
+            raise StateError(f"payload_kg: expected >= 0 kg; got {kw['payload_kg']!r}")
         ghosts = kw.get("ghosts", [])
         if not isinstance(ghosts, list) or not all(isinstance(g, int) for g in ghosts):
             raise StateError(f"ghosts: expected a list of integers; got {ghosts!r}")

@@ -216,6 +216,7 @@ class TabGui:
             self.source_btn = g.add_button("Load from shard / task file")
             self.progress = g.add_progress_bar(0.0, visible=False, animated=True)
             self.task_md = g.add_markdown("")
+        self.author_folder = g.add_folder("Author task")  # filled by the tab's AuthorPanel
         with g.add_folder("Strategy fan"):
             self.tol_dd = g.add_dropdown("tolerance", TOLERANCE_NAMES, initial_value=st.tolerance)
             self.counts_md = g.add_markdown("")
@@ -247,7 +248,8 @@ class TabGui:
             self.plot = g.add_plotly(empty_figure(), aspect=0.9)
             self.rrd_txt = g.add_text("rrd path", st.forms.rrd_file)
             self.rrd_btn = g.add_button("Export execution (.rrd)")
-        with g.add_folder("Constraints"):
+        self.constraints_folder = g.add_folder("Constraints")  # the ShiftPanel adds its presets
+        with self.constraints_folder:
             self.add_box_btn = g.add_button("Add keep-out box")
             self.add_torso_btn = g.add_button("Add torso obstacle")
             self.add_waist_btn = g.add_button("Add waist range")
@@ -347,25 +349,36 @@ class TabGui:
     def show_task(self, st: TabState, episode_label: str | None) -> None:
         """The task line, the time ranges, the candidate list, the episode chosen."""
         with self.quiet():
-            if st.task is None or st.fan is None:
+            if st.task is None:
                 return
             task = st.task
-            t_sat = st.episode.meta.get("t_sat_s") if st.episode is not None else None
+            if st.fan is None:  # an authored task: its t_sat is computed here
+                t_sat, fan = st.authoring.t_sat_s, "no oracle fan (authored)"
+            else:
+                t_sat = st.episode.meta.get("t_sat_s") if st.episode is not None else None
+                fan = f"{len(st.fan)} candidates"
             _text(
                 self.task_md,
                 f"`{task.task_id}` {task.family}, T = {task.duration_s:.2f} s, "
-                f"t_sat = {'-' if t_sat is None else f'{t_sat:.2f} s'}, {len(st.fan)} candidates",
+                f"t_sat = {'-' if t_sat is None else f'{t_sat:.2f} s'}, {fan}",
             )
             self.time_slider.max = round(task.duration_s, 2)
             self.ghost_t.max = round(task.duration_s, 2)
-            self.candidate_dd.options = tuple(st.fan.label(k) for k in range(len(st.fan)))
+            self.candidate_dd.options = (
+                (NO_CANDIDATE,)
+                if st.fan is None
+                else tuple(st.fan.label(k) for k in range(len(st.fan)))
+            )
             if episode_label is not None:
                 _set(self.episode_dd, episode_label)
 
     def show_counts(self, st: TabState) -> None:
         """The fan's counts: ``N valid / K``, modes, ``survive: N``."""
-        if st.counts is not None:
-            _text(self.counts_md, st.counts.markdown(st.tolerance, len(st.constraints)))
+        n_shifts = len(st.constraints) + (st.payload_kg > 0)  # a payload counts as a shift
+        if st.fan is None and st.task is not None:
+            _text(self.counts_md, no_fan_markdown(st))
+        elif st.counts is not None:
+            _text(self.counts_md, st.counts.markdown(st.tolerance, n_shifts))
         n = len(st.constraints)
         _text(self.constraint_md, st.notes.get("constraints") or f"{n} constraint(s)")
 
@@ -455,7 +468,22 @@ def sample_markdown(st: TabState) -> str:
     return (
         f"**drawn: {r.n_samples} samples (run {r.run})**, seed {r.seed}, "
         f"{r.sample_ms:.0f} ms  \n**{sp.n_feasible} pass the filters**"
-        f" ({len(st.constraints)} constraint(s))"
+        f" ({len(st.constraints)} constraint(s)"
+        f"{f', payload {st.payload_kg:g} kg per wrist' if st.payload_kg > 0 else ''})"
+    )
+
+
+def no_fan_markdown(st: TabState) -> str:
+    """The fan panel of a task without an oracle fan (an authored one): the samples' counts."""
+    sp = st.sample
+    samples = (
+        f"samples: {sp.n_drawn} drawn, **{sp.n_feasible} pass the filters**"
+        if sp.result is not None
+        else "no samples yet"
+    )
+    return (
+        "**authored task: no oracle fan** (*Run oracle on this task* in Author task "
+        f"generates one)  \n{samples}"
     )
 
 
@@ -492,6 +520,7 @@ __all__ = [
     "ConstraintFields",
     "TabGui",
     "empty_figure",
+    "no_fan_markdown",
     "sample_markdown",
     "stages_markdown",
 ]

@@ -23,6 +23,7 @@ from ambit_lab.learn.sampler import Sampler
 from ambit_lab.model import Robot
 from ambit_lab.planner import ConstraintSet, Selection, Selector, SelectorCfg, body_samples
 from ambit_lab.planner.selector import Candidates
+from ambit_lab.planner.verify import Verifier
 from ambit_lab.tasks import Task
 
 CONTROL_DT_S = 0.01  # the verifier's control grid [s] (100 Hz, as the runtime's)
@@ -87,7 +88,8 @@ class SamplePlanner:
         self.sampler_for = sampler_for
         self._selector: Selector | None = None
         self._ckpt = ""
-        self._hands: tuple[str, HandReferences] | None = None
+        self._hands: tuple[Task, HandReferences] | None = None
+        self._verifiers: dict[float, Verifier] = {}  # by wrist payload [kg]
 
     def __repr__(self) -> str:
         return f"SamplePlanner(robot={self.robot.name!r}, ckpt={self._ckpt!r})"
@@ -97,6 +99,7 @@ class SamplePlanner:
         if self._selector is None or ckpt != self._ckpt:
             self._selector = Selector(self.robot, self.sampler_for(ckpt), SelectorCfg(k=k))
             self._ckpt = ckpt
+            self._verifiers = {0.0: self._selector.verifier}
         if self._selector.cfg.k != k:
             cfg = self._selector.cfg
             self._selector.cfg = SelectorCfg(
@@ -110,10 +113,11 @@ class SamplePlanner:
         return self._selector
 
     def hands(self, task: Task) -> HandReferences:
-        """The task's hand references on the control grid, from home (cached per task)."""
-        if self._hands is None or self._hands[0] != task.task_id:
+        """The task's hand references on the control grid, from home (cached per task object:
+        an edited task keeps no stale references)."""
+        if self._hands is None or self._hands[0] is not task:
             t = task.control_times_s(CONTROL_DT_S)
-            self._hands = (task.task_id, hand_references(self.robot, task, t, self.robot.q_home))
+            self._hands = (task, hand_references(self.robot, task, t, self.robot.q_home))
         return self._hands[1]
 
     def draw(self, task: Task, ckpt: str, k: int, seed: int, run: int) -> SampleResult:
@@ -132,11 +136,22 @@ class SamplePlanner:
             sample_ms=1e3 * (time.perf_counter() - t0),
         )
 
-    def select(self, result: SampleResult, task: Task, constraints: ConstraintSet) -> SampleResult:
+    def select(
+        self,
+        result: SampleResult,
+        task: Task,
+        constraints: ConstraintSet,
+        payload_kg: float = 0.0,
+    ) -> SampleResult:
         """The selector's stages on a draw under ``constraints``: filter, cost, verification
-        in cost order (at most 6 tried), the chosen one."""
+        in cost order (at most 6 tried; with ``payload_kg`` [kg] on each wrist it adds the
+        quasi-static CoM check), the chosen one."""
         selector = self.selector(result.ckpt, result.k)
         selector.constraints = constraints
+        kg = float(payload_kg)
+        if kg not in self._verifiers:
+            self._verifiers[kg] = Verifier(self.robot, selector.cfg.verify, (kg, kg))
+        selector.verifier = self._verifiers[kg]
         sel = selector.select(
             result.candidates,
             task,

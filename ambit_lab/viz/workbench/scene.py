@@ -183,6 +183,15 @@ class TabScene:
 
         self.painter.submit("fan", paint)
 
+    def clear_fan(self) -> None:
+        """Remove the oracle fan's curves (a task without a fan: an authored one)."""
+
+        def paint() -> None:
+            self._fan_p, self._fan_style = None, None
+            self.fan_view.clear()
+
+        self.painter.submit("fan", paint)
+
     def style_fan(self, rgb: np.ndarray, opacity: np.ndarray, violating: np.ndarray | None) -> None:
         """Colours (K, 3), opacities (K,) and violating samples (K, N) of the oracle fan."""
         style = (rgb.copy(), opacity.copy(), None if violating is None else violating.copy())

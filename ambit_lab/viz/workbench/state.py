@@ -19,7 +19,9 @@ from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import Fan, FanCounts
 from ambit_lab.tasks import Task
 from ambit_lab.viz.playback import Execution
+from ambit_lab.viz.workbench.authoring import AuthoringState
 from ambit_lab.viz.workbench.sampling import SampleResult
+from ambit_lab.viz.workbench.shifts import ShiftState
 from ambit_lab.viz.workbench_state import WorkbenchState
 
 SPEEDS: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0)  # playback speeds offered [-]
@@ -108,6 +110,8 @@ class TabState:
         progress: fraction done of a running generation (None: none running).
         notes: one status line per panel (``task``, ``constraints``, ``execution``, ``state``).
         last_refilter_s: wall time of the last refilter [s].
+        authoring: the Author task panel (the edited task, t_sat, the last refused edit).
+        shift: the shift presets (the payload check's masks; the payload is in ``saved``).
     """
 
     saved: WorkbenchState
@@ -128,6 +132,8 @@ class TabState:
     progress: float | None = None
     notes: dict[str, str] = field(default_factory=dict)
     last_refilter_s: float = math.nan
+    authoring: AuthoringState = field(default_factory=AuthoringState)
+    shift: ShiftState = field(default_factory=ShiftState)
 
     # read-only views of the saved part, the names the callers use
     @property
@@ -153,6 +159,11 @@ class TabState:
     @property
     def playback_t_s(self) -> float:
         return self.saved.playback_t_s
+
+    @property
+    def payload_kg(self) -> float:
+        """The test-time payload on each wrist [kg] (0: none)."""
+        return self.saved.payload_kg
 
     @property
     def duration_s(self) -> float:

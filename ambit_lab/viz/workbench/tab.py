@@ -35,11 +35,13 @@ from ambit_lab.tasks import Task, load_task_file, read_shard, task_from_dict, ta
 from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.playback import Execution, execution_figure
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
+from ambit_lab.viz.workbench.author_panel import AuthorPanel
 from ambit_lab.viz.workbench.clock import PlaybackClock
 from ambit_lab.viz.workbench.config import WorkbenchCfg
-from ambit_lab.viz.workbench.gui import TabGui
-from ambit_lab.viz.workbench.sampling import SamplePlanner, feasible_samples
+from ambit_lab.viz.workbench.gui import TabGui, empty_figure
+from ambit_lab.viz.workbench.sampling import SamplePlanner, SampleResult, feasible_samples
 from ambit_lab.viz.workbench.scene import TabScene
+from ambit_lab.viz.workbench.shift_panel import ShiftPanel
 from ambit_lab.viz.workbench.state import SampleState, TabState
 from ambit_lab.viz.workbench.worker import KeyedWorker
 from ambit_lab.viz.workbench_data import WorkbenchData
@@ -73,6 +75,8 @@ class Tab:
         self.jobs = KeyedWorker("tab-jobs")
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
         self.clock = PlaybackClock(self._tick, lambda: self.state.playing)
+        self.author = AuthorPanel(self)  # Author task: waypoint gizmos, times, save / open
+        self.shifts = ShiftPanel(self)  # shift presets in the Constraints folder
         if indices:
             self.load_episode(indices[0])
         self.jobs.submit("warm", self._warm_sampler)
@@ -125,6 +129,7 @@ class Tab:
         self.scene.show_samples(None)
         self.scene.set_ghosts([])
         self.select(int(ok[0]) if len(ok) else 0)
+        self._task_shown()
 
     def generate_new(self, task: Task | None = None) -> None:
         """Run the oracle live on a new task (the form's family and seed), with a progress bar."""
@@ -322,14 +327,17 @@ class Tab:
         """Mask, counts and violating samples of the fan, and the samples' filter, under the
         current constraints and tolerance."""
         st = self.state
-        if st.fan is None:
-            return
         t0 = time.perf_counter()
         cs = st.constraints
-        st.mask = st.fan.constraint_mask(cs)
+        st.sample.feasible = self._feasible(st.sample.result, cs)
+        if st.fan is None:  # an authored task: samples only
+            st.mask, st.counts, st.violating = np.zeros(0, dtype=bool), None, None
+            return
+        st.mask = st.fan.constraint_mask(cs) & st.shift.fan_mask(
+            st.episode, len(st.fan), st.payload_kg
+        )
         st.counts = st.fan.counts(st.tolerance, st.mask)
         st.violating = st.fan.violating_samples(cs) if len(cs) else None
-        st.sample.feasible = feasible_samples(st.sample.result, cs)
         st.last_refilter_s = time.perf_counter() - t0
 
     def _answer_counts(self) -> None:
@@ -340,11 +348,10 @@ class Tab:
 
     def _style_fan(self) -> None:
         st = self.state
-        if st.fan is None:
-            return
-        valid = st.fan.valid[:, tolerance_index(st.tolerance)]
-        rgb, opacity = fan_styles(valid, st.mask, st.selected)
-        self.scene.style_fan(rgb, opacity, st.violating)
+        if st.fan is not None:
+            valid = st.fan.valid[:, tolerance_index(st.tolerance)]
+            rgb, opacity = fan_styles(valid, st.mask, st.selected)
+            self.scene.style_fan(rgb, opacity, st.violating)
         self._style_samples()
 
     def _style_samples(self) -> None:
@@ -410,7 +417,7 @@ class Tab:
                 return  # the task changed meanwhile
             sp.runs += 1
             sp.result = result
-            sp.feasible = feasible_samples(result, st.constraints)
+            sp.feasible = self._feasible(result, st.constraints)
             self.gui.show_samples(st)
             style = sample_styles(sp.feasible, np.zeros(result.n_samples, bool), None)
 
@@ -428,23 +435,24 @@ class Tab:
         constraints (the job thread)."""
         st = self.state
         with self.lock:
-            result, task, cs = st.sample.result, st.task, st.constraints
+            result, task, cs, kg = st.sample.result, st.task, st.constraints, st.payload_kg
             if result is None or task is None:
                 st.sample.busy = False
                 return
             st.sample.busy = True
-        selected = self.sampling.select(result, task, cs)
+        self.shifts.check_samples(result, task, kg)  # the payload's CoM check, if any
+        selected = self.sampling.select(result, task, cs, kg)
         with self.lock:
             if self.closed:
                 return
             sp = st.sample
-            if sp.result is not result or st.constraints is not cs:
+            if sp.result is not result or st.constraints is not cs or st.payload_kg != kg:
                 if sp.result is result:
                     self.jobs.submit("select", self._reselect)  # constraints moved on
                 return
             sp.result = selected
             sp.busy = self.jobs.pending("select")
-            sp.feasible = feasible_samples(selected, cs)
+            sp.feasible = self._feasible(selected, cs)
             self.gui.show_samples(st)
             self.api.flush()
             self._style_samples()
@@ -563,6 +571,7 @@ class Tab:
                 st.forms.seed = saved.task_seed
                 self.generate_new(task_from_dict(saved.task))
             self.set_constraints(saved.constraints)
+            self.shifts.set_payload(saved.payload_kg)
             if saved.selected is not None:
                 self.select(saved.selected)
             self.set_ghost_time(saved.ghost_t_s)
@@ -571,6 +580,47 @@ class Tab:
             self.gui.show_selection(st)
             st.notes["state"] = "state loaded"
             self.gui.show_note(st, "state")
+
+    # -- authoring and shifts (hooks of author_panel.py and shift_panel.py) ----------------------
+    def _feasible(self, result: SampleResult | None, cs: ConstraintSet) -> np.ndarray:
+        """(K,) samples of ``result`` passing ``cs`` and the payload's CoM check."""
+        ok = feasible_samples(result, cs)
+        if result is None:
+            return ok
+        return ok & self.state.shift.samples_mask(result.run, len(ok), self.state.payload_kg)
+
+    def _task_shown(self) -> None:
+        """A task with its oracle fan is shown: authoring follows it, the payload rechecks."""
+        self.author.task_shown()
+        self.shifts.fan_changed()
+
+    def show_authored(self, task: Task) -> None:
+        """Show an edited task: no oracle fan, no execution, the robot at home; the target
+        paths redrawn; the samples drawn anew for it (and selected) when there were some."""
+        with self.lock:
+            st = self.state
+            resample = st.sample.result is not None or st.sample.busy  # drawn, or drawing
+            shown = st.execution is not None
+            st.task, st.episode, st.fan, st.execution = task, None, None, None
+            st.saved.episode, st.saved.task = None, task_to_dict(task)
+            st.saved.selected, st.saved.ghosts = None, []
+            st.sample.result, st.sample.feasible = None, np.zeros(0, dtype=bool)
+            self._refilter()
+            self.gui.show_task(st, None)
+            self.gui.show_counts(st)
+            self.gui.show_samples(st)
+            self.gui.show_execution(
+                "authored task: no oracle fan, no execution", empty_figure() if shown else None
+            )
+            self.api.flush()
+            self.scene.show_task(self.data.hand_targets(task))
+            self.scene.clear_fan()
+            self.scene.show_samples(None)
+            self.scene.set_ghosts([])
+            self.scene.pose_robot(self.data.robot.qpos_from_q(self.data.q_home))
+            self.seek(st.playback_t_s)
+            if resample:
+                self.sample()
 
     def close(self) -> None:
         """Stop the clock, the jobs and the painter (the client's nodes go with the client)."""
