@@ -37,7 +37,7 @@ from ambit_lab.viz.workbench.authoring import (
 def release_gizmo(gizmo: viser.TransformControlsHandle, position: np.ndarray) -> None:
     """What viser does when a user drags a gizmo to ``position`` and lets go: the handle's
     pose is the client's, then its callbacks run with the ``end`` phase."""
-    gizmo.position = tuple(float(x) for x in position)
+    gizmo.position = np.asarray(position, dtype=float)
     event = viser.TransformControlsEvent(client=None, client_id=None, target=gizmo, phase="end")
     for callback in gizmo._impl_aux.update_cb:
         callback(event)
