@@ -140,6 +140,8 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
         ("ours_single", "single plan at t = 0"),
     ):
         r = rows.get(name)
+        if r is None and d is not None and name not in (d["config"].get("rows") or [name]):
+            continue  # a run of chosen rows (e.g. the three-seed headline rows)
         p = r["paper"] if r else {}
         ours = (
             NOT_YET
@@ -313,10 +315,12 @@ def build_report(results: Path) -> str:
     e0_text, e0 = _e0(results, "r1", "e0")
     e1_text, e1e2 = _e1e2(results)
     e4_text, e4 = _e4(results, "r1", "e4")
+    e4_seeds, _ = _e4(results, "r1", "e4/seeds3")
     e3_text, e3 = _e3(results, "r1", "e3")
     e5_text, _ = _e5(results)
     g1_e0, _ = _e0(results, "g1", "g1")
     g1_e4, _ = _e4(results, "g1", "g1")
+    g1_e4_seeds, _ = _e4(results, "g1", "g1/e4_seeds3")
     g1_e3, g1_e3_d = _e3(results, "g1", "g1/e3")
     parts += ["## Claims", "", *_verdicts(e0, e1e2, e4, e3), ""]
     notes = results / "report_notes.md"
@@ -328,12 +332,14 @@ def build_report(results: Path) -> str:
         e0_text,
         e1_text,
         e4_text,
+        e4_seeds,
         e3_text,
         e5_text,
         "## G1",
         "",
         g1_e0,
         g1_e4,
+        g1_e4_seeds,
         g1_e3,
         *_h4_line(g1_e3_d, "G1"),
     ]
