@@ -11,7 +11,7 @@ from ambit_lab.control.body_reference import (
 from ambit_lab.control.config import MODES, GroupWeights, Mode, WbikCfg
 from ambit_lab.control.hands import HandReferences
 from ambit_lab.control.recruitment import anticipation_margin_s, recruitment_onset_s
-from ambit_lab.control.simulation import Measurement, RolloutCfg, Simulation
+from ambit_lab.control.simulation import Measurement, RolloutCfg, Simulation, StepHook
 from ambit_lab.control.strategy import STRATEGY_DT_S, BodyRef, Strategy
 from ambit_lab.control.tolerance import (
     LOOSE,
@@ -48,6 +48,7 @@ __all__ = [
     "QpProblem",
     "RolloutCfg",
     "Simulation",
+    "StepHook",
     "StepResult",
     "Strategy",
     "Tolerance",

@@ -18,6 +18,7 @@ from ambit_lab.control.simulation import (
     Push,
     RolloutCfg,
     Simulation,
+    StepHook,
     bare_physics_s,
 )
 from ambit_lab.control.strategy import Strategy
@@ -47,6 +48,7 @@ def rollout(
     measure_bare_physics: bool = True,
     stop_on_failure: Tolerance | None = None,
     hands: HandReferences | None = None,
+    on_step: StepHook | None = None,
 ) -> RolloutRecord:
     """Execute a task in full dynamics under one body reference.
 
@@ -64,6 +66,8 @@ def rollout(
         stop_on_failure: stop at the first step where the rollout can no longer be valid at
             this tolerance (see :meth:`Simulation.reset`).
         hands: precomputed hand references on the task's control grid from the home pose.
+        on_step: called after each control step (progress, cancel: what it raises stops the
+            run and propagates).
 
     Returns:
         The rollout record (stops early ``stop_after_fall_s`` after a fall).
@@ -72,7 +76,9 @@ def rollout(
         raise ValueError(f"unknown executor {executor!r}; executors: torque, pd")
     if strategy is not None and body is not None:
         raise ValueError("rollout: give a strategy or a body reference, not both")
-    sim = Simulation(robot, mode, executor=executor, cfg=cfg, changes=changes, push=push)
+    sim = Simulation(
+        robot, mode, executor=executor, cfg=cfg, changes=changes, push=push, on_step=on_step
+    )
     ref = body or plan_reference(strategy, task, sim.dt_s)
     if mode in ("soft", "hard") and ref is None:
         raise ValueError(f"mode {mode!r} needs a strategy")

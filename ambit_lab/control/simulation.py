@@ -24,12 +24,17 @@ orientation is more than ``fall_tilt_deg`` off its reference (control lost).
 
 Each component owns its pinocchio data (the diff-IK, the torque QP and the measurement here), so
 several simulations of one robot can run side by side in threads.
+
+A caller that shows progress or lets a user cancel passes ``on_step`` (a :data:`StepHook`): it
+is called after every control step with the steps done and the steps of the run, and whatever
+it raises stops the run there (the exception reaches the caller of :meth:`Simulation.step`).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal, NamedTuple
 
@@ -59,6 +64,9 @@ EXECUTORS: tuple[str, ...] = ("torque", "pd", "kinematic")
 #: ``auto`` (fast when it is built).
 Backend = Literal["auto", "fast", "python"]
 BACKENDS: tuple[str, ...] = ("auto", "fast", "python")
+#: Called after each control step as ``on_step(steps_done, steps_total)``; it may raise to stop
+#: the run (a cancel button), the exception propagating to the loop's caller.
+StepHook = Callable[[int, int], None]
 
 
 def resolve_backend(backend: Backend) -> Literal["fast", "python"]:
@@ -168,7 +176,7 @@ class Simulation:
 
     ``extra_rows`` adds linear rows to the diff-IK QP in b1 and soft modes (see
     :class:`~ambit_lab.control.wbik.ExtraRows`; the reactive baseline with a test-time shift
-    as bounds).
+    as bounds). ``on_step`` is called after every step (:data:`StepHook`).
     """
 
     def __init__(
@@ -181,6 +189,7 @@ class Simulation:
         changes: tuple[ModelChange, ...] = (),
         push: Push | None = None,
         extra_rows: ExtraRows | None = None,
+        on_step: StepHook | None = None,
     ) -> None:
         if executor not in EXECUTORS:
             raise ValueError(f"unknown executor {executor!r}; executors: {', '.join(EXECUTORS)}")
@@ -192,6 +201,7 @@ class Simulation:
         self._mode0 = mode
         self.cfg = cfg or RolloutCfg()
         self.changes, self.push = changes, push
+        self.on_step = on_step
         self.dt_s = self.cfg.wbik.dt_s
         self.backend = resolve_backend(self.cfg.backend)
         fast_qp = self.backend == "fast"
@@ -351,7 +361,10 @@ class Simulation:
             self._execute_pd(k, q_ref_next, v_ref)
         self.q_ref, self.v_ref = q_ref_next, v_ref
         self.k = k + 1
-        return self._measure()
+        m = self._measure()
+        if self.on_step is not None:
+            self.on_step(self.k, len(self.t) - 1)  # the run has len(t) - 1 steps
+        return m
 
     def _execute_torque(self, k: int, q_ref: np.ndarray, v_ref: np.ndarray, t_ex: float) -> None:
         assert self.tq is not None and self.data is not None and self.model is not None

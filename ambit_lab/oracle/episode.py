@@ -18,6 +18,7 @@ import numpy as np
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.recruitment import recruitment_onset_s
 from ambit_lab.control.rollout import RolloutCfg, rollout
+from ambit_lab.control.simulation import StepHook
 from ambit_lab.control.strategy import Strategy
 from ambit_lab.control.tolerance import LOOSE, tolerance_column
 from ambit_lab.control.track import frozen_body_t_sat_s, hand_references
@@ -131,11 +132,13 @@ def run_episode(
     seed: int,
     cfg: OracleCfg | None = None,
     progress: Callable[[int, int], None] | None = None,
+    on_step: StepHook | None = None,
 ) -> EpisodeResult:
     """Candidates, full-dynamics labels, descriptors and dedup of one episode.
 
     ``progress(done, total)`` is called once the candidates exist (done = 0) and after each
-    candidate's rollout.
+    candidate's rollout; ``on_step`` after each control step of each rollout (what it raises,
+    e.g. a cancel, stops the episode and propagates).
     """
     cfg = cfg or OracleCfg()
     t0 = time.perf_counter()
@@ -171,6 +174,7 @@ def run_episode(
             hands=hands,
             measure_bare_physics=False,
             stop_on_failure=LOOSE if cfg.stop_early else None,
+            on_step=on_step,
         )
         for i, v in enumerate(validity_all(rec, robot).values()):
             res["valid"][k, i] = v.valid

@@ -13,7 +13,7 @@ from typing import Any, Literal
 
 from ambit_lab.control.model_changes import ModelChange, WristPayload
 from ambit_lab.control.record import RolloutRecord
-from ambit_lab.control.simulation import RolloutCfg
+from ambit_lab.control.simulation import RolloutCfg, StepHook
 from ambit_lab.control.track import frozen_body_t_sat_s
 from ambit_lab.control.validity import rollout_summary
 from ambit_lab.learn.sampler import Sampler
@@ -88,11 +88,24 @@ def _sampler(cfg: MethodCfg, robot: Robot, kind: str | None) -> Sampler:
 
 
 def run_method(
-    robot: Robot, task: Task, cfg: MethodCfg, *, t_sat_s: float | None = None
+    robot: Robot,
+    task: Task,
+    cfg: MethodCfg,
+    *,
+    t_sat_s: float | None = None,
+    on_step: StepHook | None = None,
 ) -> tuple[RolloutRecord, dict[str, Any]]:
     """Run one method on one task in full dynamics; the record and a JSON-ready summary
     (validity per tolerance, the runtime's counts and latencies, the executed constraints).
-    ``t_sat_s``: the task's frozen-body t_sat when the caller has it (else computed here)."""
+    ``t_sat_s``: the task's frozen-body t_sat when the caller has it (else computed here).
+    ``on_step``: called after each control step of the executed run (ambit, b1, b2: progress,
+    and what it raises, e.g. a cancel, stops the run and propagates).
+
+    Raises:
+        PlannerError: a bad checkpoint, or ``on_step`` for b3 or b4 (no hook there).
+    """
+    if on_step is not None and cfg.method in ("b3", "b4"):
+        raise PlannerError(f"method {cfg.method}: on_step is supported for ambit, b1 and b2")
     changes = cfg.changes()
     extra: dict[str, Any] = {"method": cfg.method}
     if cfg.method in ("ambit", "b2"):
@@ -117,7 +130,7 @@ def run_method(
             rollout=rollout_cfg,
             bounds_in_tracker=cfg.bounds_in_tracker,
         )
-        res = Runtime(robot, selector, rcfg, changes).run(task)
+        res = Runtime(robot, selector, rcfg, changes).run(task, on_step=on_step)
         rec = res.record
         extra |= res.summary() | {
             "sampler": sampler.ckpt.kind,
@@ -141,7 +154,7 @@ def run_method(
                 base, wbik=replace(base.wbik, v_pelvis_max_mps=cfg.pelvis_speed_cap_mps)
             )
             extra["pelvis_speed_cap_mps"] = cfg.pelvis_speed_cap_mps
-        rec = run_b1(robot, task, cfg.constraints, cfg=rcfg_b1, changes=changes)
+        rec = run_b1(robot, task, cfg.constraints, cfg=rcfg_b1, changes=changes, on_step=on_step)
         extra["qp_bounds"] = rec.meta["qp_bounds"]
     elif cfg.method == "b4":
         from ambit_lab.planner.baselines.b4 import B4

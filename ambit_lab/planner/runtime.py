@@ -50,7 +50,7 @@ from ambit_lab.control.body_reference import (
 from ambit_lab.control.hands import hand_references
 from ambit_lab.control.model_changes import ModelChange
 from ambit_lab.control.record import RolloutRecord
-from ambit_lab.control.simulation import RolloutCfg, Simulation
+from ambit_lab.control.simulation import RolloutCfg, Simulation, StepHook
 from ambit_lab.control.strategy import Strategy
 from ambit_lab.model import Robot
 from ambit_lab.planner.bounds import live_bound_rows
@@ -239,7 +239,12 @@ class Runtime:
         )
         return forced, True
 
-    def run(self, task: Task, shifts: Sequence[tuple[float, ConstraintSet]] = ()) -> RuntimeResult:
+    def run(
+        self,
+        task: Task,
+        shifts: Sequence[tuple[float, ConstraintSet]] = (),
+        on_step: StepHook | None = None,
+    ) -> RuntimeResult:
         """Execute ``task`` under the receding-horizon planner.
 
         Args:
@@ -247,6 +252,8 @@ class Runtime:
             shifts: constraint sets that replace the selector's constraints from a time on
                 (``(t_s, constraints)``, e.g. a keep-out box drawn mid-run); the selector's own
                 constraints apply before the first.
+            on_step: called after each control step (progress; what it raises, e.g. a
+                cancel, stops the run and propagates).
         """
         cfg, robot = self.cfg, self.robot
         rows = (
@@ -266,6 +273,7 @@ class Runtime:
             cfg=cfg.rollout,
             changes=self.changes,
             extra_rows=rows,
+            on_step=on_step,
         )
         dt = sim.dt_s
         hands = hand_references(robot, task, task.control_times_s(dt), robot.q_home)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.rollout import rollout
+from ambit_lab.control.simulation import StepHook
 from ambit_lab.control.strategy import Strategy
 from ambit_lab.learn.sampler import Sampler
 from ambit_lab.model import Robot
@@ -121,6 +122,7 @@ class WorkbenchData:
         seed: int,
         quick: bool = True,
         progress: Callable[[float], None] | None = None,
+        on_step: StepHook | None = None,
     ) -> EpisodeResult:
         """Run the oracle on a new task (all candidates, full dynamics, labels, dedup).
 
@@ -130,6 +132,8 @@ class WorkbenchData:
             quick: 5 candidates instead of the 41 of the paper.
             progress: called with the fraction done in [0, 1]: 0.1 once the candidates are
                 generated (kinematic QP runs), then after each candidate's rollout.
+            on_step: called after each control step of each rollout (what it raises, e.g. a
+                cancel, stops the generation and propagates).
         """
         cfg = OracleCfg(candidates=QUICK_CANDIDATES if quick else CandidateCfg())
 
@@ -138,18 +142,26 @@ class WorkbenchData:
                 progress(0.1 + 0.9 * done / max(total, 1))
 
         with self.lock:
-            return run_episode(self.robot, task, seed, cfg, progress=hook)
+            return run_episode(self.robot, task, seed, cfg, progress=hook, on_step=on_step)
 
-    def run(self, task: Task, strategy: Strategy | None, label: str) -> Execution:
+    def run(
+        self,
+        task: Task,
+        strategy: Strategy | None,
+        label: str,
+        on_step: StepHook | None = None,
+    ) -> Execution:
         """Execute anew in full dynamics (torque executor): B1 without a strategy, else the
-        soft mode following ``strategy``."""
+        soft mode following ``strategy`` (``on_step``: after each control step; what it
+        raises stops the run)."""
         with self.lock:
-            rec: RolloutRecord = (
-                rollout(self.robot, task, "b1", measure_bare_physics=False)
-                if strategy is None
-                else rollout(
-                    self.robot, task, "soft", strategy=strategy, measure_bare_physics=False
-                )
+            rec: RolloutRecord = rollout(
+                self.robot,
+                task,
+                "b1" if strategy is None else "soft",
+                strategy=strategy,
+                measure_bare_physics=False,
+                on_step=on_step,
             )
             return Execution.from_record(rec, self.robot, label)
 

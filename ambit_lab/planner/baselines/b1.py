@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ambit_lab.control.model_changes import ModelChange
 from ambit_lab.control.record import RolloutRecord
-from ambit_lab.control.simulation import Executor, RolloutCfg, Simulation
+from ambit_lab.control.simulation import Executor, RolloutCfg, Simulation, StepHook
 from ambit_lab.model import Robot
 from ambit_lab.planner.bounds import bound_rows
 from ambit_lab.planner.constraints import ConstraintSet
@@ -22,9 +22,11 @@ def b1_simulation(
     cfg: RolloutCfg | None = None,
     changes: tuple[ModelChange, ...] = (),
     executor: Executor = "torque",
+    on_step: StepHook | None = None,
 ) -> Simulation:
     """A b1 simulation with the constraints' QP bounds (those that have them; the reference
-    side of a keep-out box is the home pelvis position)."""
+    side of a keep-out box is the home pelvis position); ``on_step`` as for
+    :class:`~ambit_lab.control.simulation.Simulation`."""
     cfg = cfg or RolloutCfg()
     bounds = (constraints or ConstraintSet()).qp_bounds(robot.q_home[:3])
     rows = bound_rows(bounds, robot.index.waist_q, cfg.wbik) if bounds else None
@@ -35,6 +37,7 @@ def b1_simulation(
         cfg=cfg,
         changes=changes,
         extra_rows=rows,
+        on_step=on_step,
     )
 
 
@@ -45,9 +48,11 @@ def run_b1(
     *,
     cfg: RolloutCfg | None = None,
     changes: tuple[ModelChange, ...] = (),
+    on_step: StepHook | None = None,
 ) -> RolloutRecord:
-    """B1 in full dynamics with the constraints as QP bounds."""
-    sim = b1_simulation(robot, constraints, cfg=cfg, changes=changes)
+    """B1 in full dynamics with the constraints as QP bounds (``on_step``: called after each
+    control step; what it raises stops the run)."""
+    sim = b1_simulation(robot, constraints, cfg=cfg, changes=changes, on_step=on_step)
     sim.reset(task)
     while not sim.done:
         sim.step()

@@ -24,6 +24,7 @@ from ambit_lab.planner import (
 )
 from ambit_lab.planner.fan import TOLERANCE_NAMES
 from ambit_lab.tasks import FAMILY_NAMES
+from ambit_lab.viz.workbench.closed_loop_gui import ClosedLoopGui, JobGui
 from ambit_lab.viz.workbench.state import SPEEDS, TabState
 
 if TYPE_CHECKING:
@@ -203,6 +204,7 @@ class TabGui:
         g = api.gui
         st = tab.state
         g.add_markdown("**ambit-lab workbench**")
+        self.job = JobGui(api, tab.cancel_job)  # the heavy job's progress bar and Cancel
         with g.add_folder("Task"):
             g.add_dropdown("robot", (tab.data.robot.name,), disabled=True)
             self.episode_dd = g.add_dropdown("episode", (*episode_labels, RANDOM_NEW))
@@ -214,7 +216,6 @@ class TabGui:
             self.source_txt = g.add_text("shard dir or task file", st.forms.source)
             self.source_idx = g.add_number("shard episode", st.forms.source_index, step=1, min=0)
             self.source_btn = g.add_button("Load from shard / task file")
-            self.progress = g.add_progress_bar(0.0, visible=False, animated=True)
             self.task_md = g.add_markdown("")
         with g.add_folder("Strategy fan"):
             self.tol_dd = g.add_dropdown("tolerance", TOLERANCE_NAMES, initial_value=st.tolerance)
@@ -247,6 +248,7 @@ class TabGui:
             self.plot = g.add_plotly(empty_figure(), aspect=0.9)
             self.rrd_txt = g.add_text("rrd path", st.forms.rrd_file)
             self.rrd_btn = g.add_button("Export execution (.rrd)")
+        self.closed_loop = ClosedLoopGui(api, lambda: self.user(tab.run_closed_loop))
         with g.add_folder("Constraints"):
             self.add_box_btn = g.add_button("Add keep-out box")
             self.add_torso_btn = g.add_button("Add torso obstacle")
@@ -299,8 +301,8 @@ class TabGui:
         form("source_index", self.source_idx, int)
         form("state_file", self.state_txt, str)
         form("rrd_file", self.rrd_txt, str)
-        self._on(self.generate_btn, lambda: tab.generate_new())
-        self._on(self.source_btn, tab.load_source)
+        self._on(self.generate_btn, lambda: tab.start_job("generate new task", tab.generate_new))
+        self._on(self.source_btn, lambda: tab.start_job("load task", tab.load_source))
         self._on(self.tol_dd, lambda: tab.set_tolerance(self.tol_dd.value))
         self._on(self.candidate_dd, self._candidate_chosen)
         self._on(self.magnify_sl, lambda: tab.set_magnification(float(self.magnify_sl.value)))
@@ -316,8 +318,8 @@ class TabGui:
         self._on(self.play_btn, tab.play)
         self._on(self.pause_btn, tab.pause)
         self._on(self.speed_dd, lambda: tab.set_speed(float(self.speed_dd.value)))
-        self._on(self.run_btn, lambda: tab.run_anew(b1=False))
-        self._on(self.b1_btn, lambda: tab.run_anew(b1=True))
+        self._on(self.run_btn, lambda: tab.start_job("run anew", lambda: tab.run_anew(b1=False)))
+        self._on(self.b1_btn, lambda: tab.start_job("run B1", lambda: tab.run_anew(b1=True)))
         self._on(self.rrd_btn, tab.export_rrd)
         self._on(self.add_box_btn, lambda: tab.add_constraint(tab.default_box()))
         self._on(self.add_torso_btn, lambda: tab.add_constraint(tab.default_torso()))
@@ -335,7 +337,7 @@ class TabGui:
     def _episode_chosen(self) -> None:
         label = self.episode_dd.value
         if label == RANDOM_NEW:
-            self.tab.generate_new()
+            self.tab.start_job("generate new task", self.tab.generate_new)
         else:
             self.tab.load_episode_label(label)
 
@@ -394,13 +396,6 @@ class TabGui:
         _text(self.exec_md, note)
         if figure is not None:
             self.plot.figure = figure
-
-    def show_progress(self, st: TabState) -> None:
-        if st.progress is None:
-            self.progress.visible = False
-        else:
-            self.progress.visible = True
-            _set(self.progress, 100.0 * st.progress)
 
     def show_note(self, st: TabState, panel: str) -> None:
         """A panel's status line (``task``, ``execution``, ``state``)."""

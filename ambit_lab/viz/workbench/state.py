@@ -19,6 +19,8 @@ from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import Fan, FanCounts
 from ambit_lab.tasks import Task
 from ambit_lab.viz.playback import Execution
+from ambit_lab.viz.workbench.closed_loop import ClosedLoopState
+from ambit_lab.viz.workbench.jobs import JobState
 from ambit_lab.viz.workbench.sampling import SampleResult
 from ambit_lab.viz.workbench_state import WorkbenchState
 
@@ -105,7 +107,9 @@ class TabState:
             true size about the home pelvis [-] (1: true scale).
         sample: the Sample panel.
         forms: the GUI's forms (new task, paths).
-        progress: fraction done of a running generation (None: none running).
+        job: the heavy job running (closed loop, generation, run anew), its progress and how
+            the last one ended.
+        closed_loop: the Closed loop panel (ours and B1 on the task, their figures).
         notes: one status line per panel (``task``, ``constraints``, ``execution``, ``state``).
         last_refilter_s: wall time of the last refilter [s].
     """
@@ -125,7 +129,8 @@ class TabState:
     magnification: float = 1.0
     sample: SampleState = field(default_factory=lambda: SampleState(ckpt=""))
     forms: Forms = field(default_factory=Forms)
-    progress: float | None = None
+    job: JobState = field(default_factory=JobState)
+    closed_loop: ClosedLoopState = field(default_factory=ClosedLoopState)
     notes: dict[str, str] = field(default_factory=dict)
     last_refilter_s: float = math.nan
 

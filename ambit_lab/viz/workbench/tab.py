@@ -5,7 +5,8 @@ An action writes :attr:`Tab.state` (the source of truth), shows the changed part
 flushes those messages, then hands the scene its drawing (sent a moment later by the painter,
 so the GUI's answer is not held back by a render frame). Heavy work (sampling and selection)
 runs on the tab's job thread; viser runs callbacks on its thread pool, so every action holds
-:attr:`Tab.lock`.
+:attr:`Tab.lock`. The heaviest (a closed loop, a live generation, a run anew) run there as heavy
+jobs (:mod:`~ambit_lab.viz.workbench.jobs`): one at a time, with a progress bar and a Cancel.
 """
 
 from __future__ import annotations
@@ -36,8 +37,10 @@ from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.playback import Execution, execution_figure
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.workbench.clock import PlaybackClock
+from ambit_lab.viz.workbench.closed_loop import ClosedLoopPanel
 from ambit_lab.viz.workbench.config import WorkbenchCfg
 from ambit_lab.viz.workbench.gui import TabGui
+from ambit_lab.viz.workbench.jobs import HeavyJobs, JobCancelledError
 from ambit_lab.viz.workbench.sampling import SamplePlanner, feasible_samples
 from ambit_lab.viz.workbench.scene import TabScene
 from ambit_lab.viz.workbench.state import SampleState, TabState
@@ -71,6 +74,8 @@ class Tab:
         self.scene.fan_view.on_pick(self.select)  # a click on a curve selects its candidate
         self.gui = TabGui(api, self, labels)
         self.jobs = KeyedWorker("tab-jobs")
+        self.heavy = HeavyJobs(self.jobs, self.state.job, self.lock, self.gui.job.show)
+        self.closed_loop = ClosedLoopPanel(self)
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
         self.clock = PlaybackClock(self._tick, lambda: self.state.playing)
         if indices:
@@ -120,6 +125,7 @@ class Tab:
         self.gui.show_task(st, None)
         self.gui.show_counts(st)
         self.gui.show_samples(st)
+        self.closed_loop.reset()  # its results were for the previous task
         self.scene.show_task(self.data.hand_targets(task))
         self.scene.show_fan(fan)
         self.scene.show_samples(None)
@@ -127,24 +133,25 @@ class Tab:
         self.select(int(ok[0]) if len(ok) else 0)
 
     def generate_new(self, task: Task | None = None) -> None:
-        """Run the oracle live on a new task (the form's family and seed), with a progress bar."""
+        """Run the oracle live on a new task (the form's family and seed); as a heavy job (the
+        GUI's buttons) with a progress bar and a Cancel that stops it at a control step."""
         st = self.state
         seed = int(st.forms.seed)
         task = task or self.data.new_task(st.forms.family, seed)
-        st.progress = 0.0
         st.notes["task"] = f"generating `{task.task_id}` ..."
-        self.gui.show_progress(st)
         self.gui.show_note(st, "task")
-
-        def progress(x: float) -> None:
-            st.progress = x
-            self.gui.show_progress(st)
-
         try:
-            ep = self.data.generate(task, seed, quick=st.forms.quick, progress=progress)
-        finally:
-            st.progress = None
-            self.gui.show_progress(st)
+            ep = self.data.generate(
+                task,
+                seed,
+                quick=st.forms.quick,
+                progress=self.heavy.progress,
+                on_step=lambda k, n: self.heavy.check(),
+            )
+        except JobCancelledError:
+            st.notes["task"] = f"generation of `{task.task_id}` cancelled"
+            self.gui.show_note(st, "task")
+            raise
         with self.lock:
             st.saved.episode, st.saved.task, st.saved.task_seed = None, task_to_dict(task), seed
             self._show_episode(ep, Fan.from_episode(ep), task)
@@ -457,6 +464,7 @@ class Tab:
             return
         series = self.data.series(task, ex)
         fig = execution_figure(series, st.tolerance, st.episode.meta.get("t_sat_s"), ex.t_rec_s)
+        fig = self.closed_loop.overlay(fig)  # B1's hand errors beside ours after a closed loop
         note = f", stopped at {ex.t_end_s:.2f} s" if ex.stopped_early else ""
         st.notes["execution"] = f"{ex.label}{note}"
         self.gui.show_execution(st.notes["execution"], fig)
@@ -474,6 +482,7 @@ class Tab:
         if st.execution is not None:
             q = st.execution.q_at(st.playback_t_s)
             self.scene.pose_robot(self.data.robot.qpos_from_q(q))
+        self.closed_loop.pose(st.playback_t_s)  # B1's ghost on the same clock
 
     def play(self) -> None:
         with self.lock:
@@ -509,7 +518,12 @@ class Tab:
         k = st.selected
         strategy = None if b1 or k is None else st.fan.strategies[k]
         label = "B1 (run here)" if b1 else f"candidate {k:02d} (run here)"
-        ex = self.data.run(st.task, strategy, label)
+        try:
+            ex = self.data.run(st.task, strategy, label, on_step=self.heavy.stage(0.0, 1.0))
+        except JobCancelledError:
+            st.notes["execution"] = f"{label}: cancelled"
+            self.gui.show_note(st, "execution")
+            raise
         with self.lock:
             st.execution = ex
             self._show_execution()
@@ -572,9 +586,29 @@ class Tab:
             st.notes["state"] = "state loaded"
             self.gui.show_note(st, "state")
 
+    # -- heavy jobs and the closed loop (jobs.py, closed_loop.py) -----------------------------
+    def start_job(self, name: str, work: Callable[[], object]) -> bool:
+        """Run ``work`` as the heavy job ``name`` on the job thread (progress bar, Cancel);
+        refused, with a note, while another runs."""
+        if self.heavy.start(name, work):
+            return True
+        self.state.notes["execution"] = f"busy: {self.state.job.name} is running"
+        self.gui.show_note(self.state, "execution")
+        return False
+
+    def cancel_job(self) -> None:
+        """Stop the running heavy job at its next control step."""
+        self.heavy.cancel()
+
+    def run_closed_loop(self) -> bool:
+        """Ours and B1 on the current task, in full dynamics, as a heavy job (see
+        :class:`~ambit_lab.viz.workbench.closed_loop.ClosedLoopPanel`)."""
+        return self.closed_loop.start()
+
     def close(self) -> None:
         """Stop the clock, the jobs and the painter (the client's nodes go with the client)."""
         self.closed = True
+        self.heavy.cancel()
         self.clock.close()
         self.jobs.close()
         self.scene.close()
