@@ -1,10 +1,15 @@
 """Driving a real browser at the workbench: Debian's Chromium, headless, through Playwright
-(a dev dependency, imported by the callers). Shared by the browser tests and benchmarks."""
+(a dev dependency, imported by the callers). Shared by the browser tests and benchmarks: the
+browser's path and flags, and timing what the user sees (:func:`time_until_text`: from an
+action until the page shows a text, starting from a page that is not rendering)."""
 
 from __future__ import annotations
 
 import json
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 CHROMIUM = Path("/usr/bin/chromium")  # Debian's chromium (apt-get install chromium)
 #: Headless, software WebGL (no GPU), nothing fetched in the background.
@@ -26,4 +31,71 @@ def wait_for_text_js(text: str) -> str:
     return f"() => document.body.innerText.includes({json.dumps(text)})"
 
 
-__all__ = ["CHROMIUM", "CHROMIUM_ARGS", "wait_for_text_js"]
+#: The page is checked every 16 ms (a 60 Hz frame). Polling on animation frames instead
+#: (``polling="raf"``) made headless Chromium drop the clicks altogether.
+POLL_MS = 16
+#: :func:`settle` resolves once the page has had SETTLE_FRAMES consecutive animation frames
+#: shorter than SETTLE_FRAME_MS, i.e. the 3-D view is not rendering (an idle frame takes ~17 ms,
+#: a rendered workbench frame 80-120 ms in software WebGL). A scene whose frames take longer
+#: than viser's 1 s render heartbeat never settles: then the wait gives up after
+#: SETTLE_TIMEOUT_MS.
+SETTLE_FRAMES = 6
+SETTLE_FRAME_MS = 40
+SETTLE_TIMEOUT_MS = 20_000
+SETTLE_JS = f"""() => new Promise(done => {{
+  let n = 0, last = performance.now();
+  const t0 = last;
+  const tick = t => {{
+    n = t - last < {SETTLE_FRAME_MS} ? n + 1 : 0;
+    last = t;
+    if (n >= {SETTLE_FRAMES} || t - t0 > {SETTLE_TIMEOUT_MS}) done();
+    else requestAnimationFrame(tick);
+  }};
+  requestAnimationFrame(tick);
+}})"""
+
+
+def settle(page: Any) -> None:
+    """Wait until the page stops rendering, so each timed action starts from a quiet page (as a
+    user's next click does), not inside the frames of the previous one."""
+    page.evaluate(SETTLE_JS)
+
+
+def center(locator: Any) -> tuple[float, float]:
+    """The on-screen centre of an element, scrolled into view first (the GUI panel scrolls)."""
+    locator.scroll_into_view_if_needed()
+    box = locator.bounding_box()
+    assert box is not None, locator
+    return box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"]
+
+
+def time_until_text(
+    page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0
+) -> float:
+    """Wall time [ms] from ``act()`` until the page's text contains ``text``, from a settled
+    page (checked every :data:`POLL_MS` on the page's main thread, which a slow WebGL frame
+    blocks: it counts).
+
+    Raises:
+        RuntimeError: the text did not show within ``timeout_s``; the message quotes the page.
+    """
+    settle(page)
+    t0 = time.perf_counter()
+    act()
+    try:
+        page.wait_for_function(wait_for_text_js(text), polling=POLL_MS, timeout=1e3 * timeout_s)
+    except Exception as err:
+        shown = page.inner_text("body")[-600:]
+        raise RuntimeError(f"the page never showed {text!r}; it shows: ...{shown}") from err
+    return 1e3 * (time.perf_counter() - t0)
+
+
+__all__ = [
+    "CHROMIUM",
+    "CHROMIUM_ARGS",
+    "POLL_MS",
+    "center",
+    "settle",
+    "time_until_text",
+    "wait_for_text_js",
+]

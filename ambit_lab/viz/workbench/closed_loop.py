@@ -42,7 +42,7 @@ if TYPE_CHECKING:
 
 ClosedLoopMethod = Literal["ambit", "b1"]
 LABELS: dict[str, str] = {"ambit": "ours", "b1": "B1"}
-B1_RGB = (235, 130, 30)  # the B1 ghost, orange beside the blue dataset ghosts
+B1_RGB = (240, 100, 0)  # the B1 ghost, orange beside the blue dataset ghosts
 #: Shares of the job's progress bar: ours replans (K samples verified every 0.5 s), B1 does not.
 OURS_SHARE = 0.8
 
@@ -186,7 +186,7 @@ class ClosedLoopPanel:
     def __init__(self, tab: Tab) -> None:
         self.tab = tab
         model = tab.data.robot.mj_model
-        self.ghost = GhostRobots(tab.api, model, prefix="/closed_loop_b1", opacity=0.4)
+        self.ghost = GhostRobots(tab.api, model, prefix="/closed_loop_b1", opacity=0.6)
         self._mj = mujoco.MjData(model)  # the painter's kinematics scratch for the ghost
         self._ghost_shown = False
 

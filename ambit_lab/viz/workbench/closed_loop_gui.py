@@ -74,9 +74,10 @@ def status_markdown(cl: ClosedLoopState) -> str:
     """``closed loop 2: done`` and what it ran (task, K, seed, constraints)."""
     if not cl.runs:
         return "ours (runtime, Sample panel's checkpoint, K, seed, the constraints) and B1"
+    legend = "  \nplaying: ours on the robot, B1 as the orange ghost" if cl.done else ""
     return (
         f"**closed loop {cl.runs}: {cl.status}**  \n`{cl.task_id}`, K = {cl.k}, "
-        f"seed {cl.seed}, {cl.n_constraints} constraint(s)"
+        f"seed {cl.seed}, {cl.n_constraints} constraint(s){legend}"
     )
 
 

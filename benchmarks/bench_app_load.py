@@ -1,0 +1,384 @@
+"""Load check of the workbench (issue 14): one server, six headless Chromium pages (each its own
+browser, as six users have), five editing constraints while the sixth runs closed loops.
+
+1. Single tab: one page alone times each edit type as ``bench_app_browser.py`` does (from a
+   click on "Add keep-out box" until the page shows the new "survive: N"; from typing a new x
+   size of the box until the count changes), ``reps`` times each per round, ``rounds`` rounds.
+2. Under load: six pages open; five (each on its own demo episode) run the same rounds at
+   once, while the sixth clicks "Run closed loop" again and again (ours and B1 in full
+   dynamics on its job thread) until they are done.
+
+Where the time goes: the cores used during each phase by the server (this process: GUI
+answers, scene updates, the closed loops), by the browsers' GPU processes (software WebGL:
+each page renders at least once a second, viser's heartbeat, even when idle), their renderers
+(JavaScript) and by the rest of the machine.
+
+Reported: per editing tab the median of each edit, its ratio to the single-tab median, and the
+share of edits answered within twice the single-tab median (the issue's bar: every edit). Then
+the leak check: each tab's surviving count (its state and its page) is the library's count for
+its own constraints, the tabs' states differ where their edits do (own episode, own box), and
+the closed-loop tab kept no constraints.
+
+Run: ``nice .venv/bin/python benchmarks/bench_app_load.py [--json] [--write] [--reps 5]
+[--rounds 3] [--viewport 1200x760] [--face-ratio 0.07]``; ``--write`` writes
+``results/app/bench_load.json`` (by default nothing is written: ``make bench`` runs it).
+"""
+
+from __future__ import annotations
+
+import json as json_lib
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import tyro
+from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits
+
+from ambit_lab.provenance import RESULTS, write_json_with_provenance
+from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text_js
+from ambit_lab.viz.workbench import survivors
+
+OUT = RESULTS / "app" / "bench_load.json"
+EDITOR_EPISODES = (18, 7, 11, 16, 19)  # one demo episode per editing tab (fans valid at mild)
+EDITS = ("add_box", "edit_box")
+#: Under load a page may take long to answer: waits give up after this long [s] (an answer that
+#: slow is still a result, the bar's failure, not the benchmark's).
+TIMEOUT_S = 300.0
+
+
+class Browsers:
+    """One headless Chromium per page, each driven from its own thread (Playwright's sync API
+    is bound to the thread that started it): :meth:`call` runs a function on a page's thread."""
+
+    def __init__(self) -> None:
+        self._threads: list[threading.Thread] = []
+        self._inbox: list[list[tuple[Callable[[Any], Any] | None, list[Any], threading.Event]]]
+        self._inbox = []
+        self._cv = threading.Condition()
+
+    def add(self) -> int:
+        """Start a browser on a thread of its own; its index."""
+        i = len(self._threads)
+        self._inbox.append([])
+        ready = threading.Event()
+        t = threading.Thread(target=self._loop, args=(i, ready), daemon=True, name=f"browser{i}")
+        self._threads.append(t)
+        t.start()
+        ready.wait()
+        return i
+
+    def _loop(self, i: int, ready: threading.Event) -> None:
+        from playwright.sync_api import sync_playwright
+
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
+            ready.set()
+            while True:
+                with self._cv:
+                    self._cv.wait_for(lambda: bool(self._inbox[i]))
+                    fn, box, done = self._inbox[i].pop(0)
+                if fn is None:  # close
+                    browser.close()
+                    box.append(None)
+                    done.set()
+                    return
+                try:
+                    box.append(fn(browser))
+                except Exception as err:  # handed to the caller
+                    box.append(err)
+                done.set()
+
+    def submit(self, i: int, fn: Callable[[Any], Any] | None) -> Callable[[], Any]:
+        """Run ``fn(browser)`` on browser i's thread (None: close it); a function that waits
+        for its result (and raises what ``fn`` raised)."""
+        box: list[Any] = []
+        done = threading.Event()
+        with self._cv:
+            self._inbox[i].append((fn, box, done))
+            self._cv.notify_all()
+
+        def result() -> Any:
+            done.wait()
+            if isinstance(box[0], Exception):
+                raise box[0]
+            return box[0]
+
+        return result
+
+    def call(self, i: int, fn: Callable[[Any], Any]) -> Any:
+        return self.submit(i, fn)()
+
+    def close(self) -> None:
+        """Close every browser (their threads end)."""
+        for wait in [self.submit(i, None) for i in range(len(self._threads))]:
+            wait()
+
+
+def renice_browsers() -> int:
+    """Give every thread of the browsers this process started our own niceness (Chromium raises
+    its GPU and compositor threads to -8 where it may, as root here: then six pages' WebGL
+    starve the workbench's server and the machine's other work); the threads changed."""
+    import psutil
+
+    ours = os.getpriority(os.PRIO_PROCESS, 0)
+    changed = 0
+    for proc in psutil.Process().children(recursive=True):
+        try:
+            for th in proc.threads():
+                if os.getpriority(os.PRIO_PROCESS, th.id) < ours:
+                    os.setpriority(os.PRIO_PROCESS, th.id, ours)
+                    changed += 1
+        except (psutil.Error, OSError):  # a thread or process that ended meanwhile
+            continue
+    return changed
+
+
+def cpu_snapshot() -> dict[str, float]:
+    """CPU seconds used so far: by this process (the server: GUI answers, scene updates, the
+    closed loops) and by its browsers' processes per kind (``gpu-process``: software WebGL,
+    ``renderer``: the pages' JavaScript, ``browser`` and the rest), and busy on the whole
+    machine (``machine``; the rest of the machine = machine - ours)."""
+    import psutil
+
+    me = psutil.Process()
+    out = {"server": sum(me.cpu_times()[:2])}
+    for proc in me.children(recursive=True):
+        try:
+            args = proc.cmdline()
+            cpu = sum(proc.cpu_times()[:2])
+        except psutil.Error:
+            continue
+        kind = next((a[7:] for a in args if a.startswith("--type=")), proc.name())
+        out[kind] = out.get(kind, 0.0) + cpu
+    t = psutil.cpu_times()
+    out["machine"] = sum(t) - t.idle - getattr(t, "iowait", 0.0)
+    return out
+
+
+def cpu_used(before: dict[str, float], after: dict[str, float], wall_s: float) -> dict[str, Any]:
+    """Cores used [CPU s / s] per kind between two :func:`cpu_snapshot` (processes that ended
+    meanwhile are not counted), and by the rest of the machine."""
+    used = {k: (after[k] - before.get(k, 0.0)) / wall_s for k in after}
+    ours = sum(v for k, v in used.items() if k != "machine")
+    used["rest_of_machine"] = used["machine"] - ours
+    return {k: round(v, 3) for k, v in used.items()}
+
+
+def _log(msg: str) -> None:
+    """Progress on stderr (the results go to stdout)."""
+    print(f"[bench_app_load] {msg}", file=sys.stderr, flush=True)
+
+
+def _viewport(text: str) -> dict[str, int]:
+    w, h = (int(x) for x in text.lower().split("x"))
+    return {"width": w, "height": h}
+
+
+def _wait_episode(b: Browsers, i: int, page: Any, episode: int) -> None:
+    """Wait until page i shows the task of demo episode ``episode``."""
+    js = wait_for_text_js(f"main-s0-{episode:06d}")
+    b.call(i, lambda _: page.wait_for_function(js))
+
+
+def _closed_loops(page: Any, tab: Any, stop: threading.Event) -> list[float]:
+    """Click "Run closed loop" until ``stop``; the page time of each run [s] (click to
+    "closed loop n: done")."""
+    xy = center(page.get_by_role("button", name="Run closed loop"))
+    times = []
+    while not stop.is_set():
+        n = tab.state.closed_loop.runs + 1
+        t0 = time.perf_counter()
+        page.mouse.click(*xy)
+        page.wait_for_function(wait_for_text_js(f"closed loop {n}: done"), timeout=300_000)
+        times.append(time.perf_counter() - t0)
+        while tab.state.job.running:  # the job ends just after the page says done
+            time.sleep(0.01)
+    return times
+
+
+def _edit_rounds(page: Any, tab: Any, rounds: int, reps: int) -> dict[str, list[float]]:
+    """``rounds`` rounds of :func:`time_edits` (cleared in between); ends with one box."""
+    out: dict[str, list[float]] = {e: [] for e in EDITS}
+    clear = page.get_by_role("button", name="Clear constraints")
+    for _ in range(rounds):
+        if len(tab.state.constraints):
+            page.mouse.click(*center(clear))
+            page.wait_for_function(wait_for_text_js("no constraints: survive:"))
+        try:
+            for e, xs in time_edits(page, tab, reps, TIMEOUT_S).items():
+                out[e] += xs
+        except Exception as err:
+            text = page.inner_text("body")
+            i = text.find("survive")
+            raise RuntimeError(
+                f"tab {tab.state.episode_index}: state has {len(tab.state.constraints)} "
+                f"constraint(s), counts {tab.state.counts}; the page shows "
+                f"{text[max(0, i - 80) : i + 60]!r}"
+            ) from err
+    return out
+
+
+def _leaks(pages: list[Any], tabs: list[Any], b: Browsers) -> dict[str, Any]:
+    """Each tab's count is the library's for its own constraints (state and page); tabs differ
+    where their edits do."""
+    own = []
+    for i, tab in enumerate(tabs):
+        st = tab.state
+        n = survivors(tab.fan, st.tolerance, st.constraints)
+        text = b.call(i, lambda _, p=pages[i]: p.inner_text("body"))
+        own.append(st.counts.surviving == n and f"survive: {n}" in text)
+    keys = [
+        (t.state.episode_index, json_lib.dumps(t.state.constraints.to_dict())) for t in tabs[:-1]
+    ]
+    return {
+        "counts_are_own": all(own),
+        "editor_states_distinct": len(set(keys)) == len(keys),
+        "editors_with_one_box": sum(len(t.state.constraints) == 1 for t in tabs[:-1]),
+        "closed_loop_tab_constraints": len(tabs[-1].state.constraints),
+        "closed_loop_runs_used_no_constraints": tabs[-1].state.closed_loop.n_constraints == 0,
+    }
+
+
+def main(
+    json: bool = False,
+    write: bool = False,
+    reps: int = 4,
+    rounds: int = 3,
+    viewport: str = f"{VIEWPORT['width']}x{VIEWPORT['height']}",
+    face_ratio: float | None = None,
+    out: Path = OUT,
+) -> None:
+    """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
+    the medians, ratios and the leak check (``--write``: also to ``out``, with provenance)."""
+    vp = _viewport(viewport)
+    b = Browsers()
+    stop = threading.Event()  # ends the closed-loop runner
+    reniced = [0]
+    t_start = time.perf_counter()
+    with serve_workbench(face_ratio=face_ratio) as wb:
+        try:
+            pages: list[Any] = []
+            tabs: list[Any] = []
+
+            def open_one() -> None:
+                i = b.add()
+                page, tab = b.call(i, lambda br: open_tab(br, wb, vp))
+                b.call(i, lambda _: page.set_default_timeout(1e3 * TIMEOUT_S))
+                renice_browsers()
+                pages.append(page)
+                tabs.append(tab)
+
+            open_one()  # the single-tab phase: this page alone
+            _log("page 1 open; single-tab edits")
+            ep0 = EDITOR_EPISODES[0]
+            tabs[0].load_episode(ep0)
+            _wait_episode(b, 0, pages[0], ep0)
+            cpu0 = cpu_snapshot()
+            t0 = time.perf_counter()
+            single = b.call(0, lambda _: _edit_rounds(pages[0], tabs[0], rounds, reps))
+            cpu_single = cpu_used(cpu0, cpu_snapshot(), time.perf_counter() - t0)
+            _log(f"single tab: {single}")
+            for _ in range(5):
+                open_one()
+                _log(f"page {len(pages)} open")
+            for i, ep in enumerate(EDITOR_EPISODES):
+                tabs[i].load_episode(ep)
+            for i, ep in enumerate(EDITOR_EPISODES):
+                _wait_episode(b, i, pages[i], ep)
+            runner = b.submit(5, lambda _: _closed_loops(pages[5], tabs[5], stop))
+
+            def renice_now_and_then() -> None:  # Chromium starts threads as it goes
+                while not stop.wait(5.0):
+                    reniced[0] += renice_browsers()
+
+            threading.Thread(target=renice_now_and_then, daemon=True).start()
+            while not tabs[5].state.job.running:  # the first closed loop has started
+                time.sleep(0.01)
+            _log(f"closed loop running; five tabs editing ({renice_browsers()} threads reniced)")
+            cpu0 = cpu_snapshot()
+            t0 = time.perf_counter()
+            waits = [
+                b.submit(i, lambda _, i=i: _edit_rounds(pages[i], tabs[i], rounds, reps))
+                for i in range(5)
+            ]
+            try:
+                loaded = [w() for w in waits]
+            finally:
+                load_s = time.perf_counter() - t0
+                cpu_load = cpu_used(cpu0, cpu_snapshot(), load_s)
+                stop.set()
+                loops = runner()
+            leaks = _leaks(pages, tabs, b)
+        finally:
+            stop.set()
+            b.close()
+    single_med = {e: median(single[e]) for e in EDITS}
+    per_tab = []
+    all_ratios = []
+    for i, res in enumerate(loaded):
+        row: dict[str, Any] = {"episode": EDITOR_EPISODES[i]}
+        for e in EDITS:
+            row[f"{e}_ms_median"] = median(res[e])
+            row[f"{e}_ratio"] = median(res[e]) / single_med[e]
+            row[f"{e}_ms_max"] = max(res[e])
+            all_ratios += [x / single_med[e] for x in res[e]]
+        per_tab.append(row)
+    within = sum(r <= 2.0 for r in all_ratios)
+    res_out: dict[str, Any] = {
+        "single_tab_ms_median": single_med,
+        "cores_used_single_tab": cpu_single,
+        "per_tab": per_tab,
+        "edits_under_load": len(all_ratios),
+        "edits_within_2x_single": within,
+        "worst_ratio": max(all_ratios),
+        "median_ratio": median(all_ratios),
+        "bar_every_edit_within_2x": within == len(all_ratios),
+        "bar_every_tab_median_within_2x": all(
+            r[f"{e}_ratio"] <= 2.0 for r in per_tab for e in EDITS
+        ),
+        "closed_loops_during_load": len(loops),
+        "closed_loop_page_s_median": median(loops) if loops else None,
+        "load_phase_s": load_s,
+        "cores_used_during_load": cpu_load,
+        "leaks": leaks,
+        "no_leaks": leaks["counts_are_own"]
+        and leaks["editor_states_distinct"]
+        and leaks["closed_loop_tab_constraints"] == 0,
+        "threads_reniced_during_load": reniced[0],
+        "config": {
+            "reps": reps,
+            "rounds": rounds,
+            "viewport": vp,
+            "face_ratio": face_ratio,
+            "cpus": os.cpu_count(),
+            "loadavg_at_end": os.getloadavg(),
+        },
+        "wall_s": time.perf_counter() - t_start,
+        "samples_ms": {"single": single, "loaded": loaded},
+    }
+    if write:
+        write_json_with_provenance(out, res_out, browser=str(CHROMIUM))
+    if json:
+        print(json_lib.dumps({k: v for k, v in res_out.items() if k != "samples_ms"}, indent=1))
+        return
+    for e in EDITS:
+        print(f"single tab {e:9s} {single_med[e]:8.1f} ms")
+    for row in per_tab:
+        cells = "  ".join(
+            f"{e} {row[f'{e}_ms_median']:7.1f} ms (x{row[f'{e}_ratio']:.2f})" for e in EDITS
+        )
+        print(f"tab ep {row['episode']:2d}: {cells}")
+    print(
+        f"{within}/{len(all_ratios)} edits within 2x single-tab; worst x{max(all_ratios):.2f}; "
+        f"{len(loops)} closed loops meanwhile; no leaks: {res_out['no_leaks']}"
+    )
+    print(f"cores used, single tab: {cpu_single}")
+    print(f"cores used, under load: {cpu_load}")
+
+
+if __name__ == "__main__":
+    tyro.cli(main)
