@@ -229,7 +229,7 @@ def _leaks(pages: list[Any], tabs: list[Any], b: Browsers) -> dict[str, Any]:
     for i, tab in enumerate(tabs):
         st = tab.state
         n = survivors(tab.fan, st.tolerance, st.constraints)
-        text = b.call(i, lambda _, p=pages[i]: p.inner_text("body"))
+        text = b.call(i, lambda _, p=pages[i]: p.inner_text("body"))  # type: ignore[misc]
         own.append(st.counts.surviving == n and f"survive: {n}" in text)
     keys = [
         (t.state.episode_index, json_lib.dumps(t.state.constraints.to_dict())) for t in tabs[:-1]
@@ -302,7 +302,7 @@ def main(
             cpu0 = cpu_snapshot()
             t0 = time.perf_counter()
             waits = [
-                b.submit(i, lambda _, i=i: _edit_rounds(pages[i], tabs[i], rounds, reps))
+                b.submit(i, lambda _, i=i: _edit_rounds(pages[i], tabs[i], rounds, reps))  # type: ignore[misc]
                 for i in range(5)
             ]
             try:

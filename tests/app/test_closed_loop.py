@@ -65,6 +65,7 @@ def test_closed_loop_equals_ambit_rollout(
         _click(s.gui.add_box_btn)
     _click(s.gui.closed_loop.run_btn)  # returns at once: the job runs on the tab's thread
     assert s.state.job.running and s.state.closed_loop.runs == 1
+    assert s.gui.job.bar.visible and s.gui.job.cancel_btn.visible  # progress bar, Cancel
     assert s.wait_idle(180.0)
     cl = s.state.closed_loop
     assert cl.status == "done" and s.state.job.outcome == "done", (cl.status, s.state.job)
