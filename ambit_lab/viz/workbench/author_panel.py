@@ -266,10 +266,11 @@ class AuthorPanel:
             return True
 
     def run_oracle(self) -> None:
-        """Run the oracle on the tab's task (the Task folder's generation, with its form)."""
+        """Run the oracle on the tab's task (the Task folder's generation, with its form), as
+        a heavy job (progress bar, Cancel)."""
         task = self.tab.state.task
         if task is not None:
-            self.tab.generate_new(task)
+            self.tab.start_job("run oracle", lambda: self.tab.generate_new(task))
 
     def _compute_t_sat(self, task: Task) -> None:
         """The frozen-body t_sat of ``task`` on the job thread (an arms-only track, ~65 ms)."""
