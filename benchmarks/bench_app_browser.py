@@ -198,7 +198,7 @@ def bench_workbench(
 def main(
     json: bool = False,
     reps: int = 10,
-    out: Path | None = OUT,
+    out: Path | None = None,
     face_ratio: float | None = None,
     shadows: bool = False,
     material: Literal["standard", "toon3", "toon5"] | None = None,
