@@ -24,6 +24,7 @@ from ambit_lab.planner import (
 )
 from ambit_lab.planner.fan import TOLERANCE_NAMES
 from ambit_lab.tasks import FAMILY_NAMES
+from ambit_lab.viz.plot_cursor import CursorPlot
 from ambit_lab.viz.workbench.state import SPEEDS, TabState
 
 if TYPE_CHECKING:
@@ -220,6 +221,7 @@ class TabGui:
             self.tol_dd = g.add_dropdown("tolerance", TOLERANCE_NAMES, initial_value=st.tolerance)
             self.counts_md = g.add_markdown("")
             self.magnify_sl = g.add_slider("magnify curves", 1.0, 10.0, 0.5, st.magnification)
+            self.waist_cb = g.add_checkbox("waist curves (chest point)", st.waist_curves)
             self.candidate_dd = g.add_dropdown("candidate", (NO_CANDIDATE,))
             self.ghost_btn = g.add_button("Add ghost of selected")
             self.reps_btn = g.add_button("Ghosts: mode representatives")
@@ -245,6 +247,7 @@ class TabGui:
             self.b1_btn = g.add_button("Run B1 (reactive)")
             self.exec_md = g.add_markdown("")
             self.plot = g.add_plotly(empty_figure(), aspect=0.9)
+            self.exec_plot = CursorPlot(self.plot)  # the figure with the playback cursor
             self.rrd_txt = g.add_text("rrd path", st.forms.rrd_file)
             self.rrd_btn = g.add_button("Export execution (.rrd)")
         with g.add_folder("Constraints"):
@@ -304,6 +307,7 @@ class TabGui:
         self._on(self.tol_dd, lambda: tab.set_tolerance(self.tol_dd.value))
         self._on(self.candidate_dd, self._candidate_chosen)
         self._on(self.magnify_sl, lambda: tab.set_magnification(float(self.magnify_sl.value)))
+        self._on(self.waist_cb, lambda: tab.set_waist_curves(bool(self.waist_cb.value)))
         self._on(self.ghost_btn, tab.add_ghost)
         self._on(self.reps_btn, tab.ghost_representatives)
         self._on(self.clear_ghosts_btn, lambda: tab.set_ghosts([]))
@@ -356,7 +360,7 @@ class TabGui:
                 f"`{task.task_id}` {task.family}, T = {task.duration_s:.2f} s, "
                 f"t_sat = {'-' if t_sat is None else f'{t_sat:.2f} s'}, {len(st.fan)} candidates",
             )
-            self.time_slider.max = round(task.duration_s, 2)
+            self.time_slider.max = round(st.duration_s, 2)  # the task's, or an open log's
             self.ghost_t.max = round(task.duration_s, 2)
             self.candidate_dd.options = tuple(st.fan.label(k) for k in range(len(st.fan)))
             if episode_label is not None:
@@ -393,7 +397,7 @@ class TabGui:
     def show_execution(self, note: str, figure: Any | None) -> None:
         _text(self.exec_md, note)
         if figure is not None:
-            self.plot.figure = figure
+            self.exec_plot.show(figure)
 
     def show_progress(self, st: TabState) -> None:
         if st.progress is None:

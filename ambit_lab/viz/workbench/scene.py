@@ -23,6 +23,7 @@ from ambit_lab.planner.fan import Fan
 from ambit_lab.viz.fan import FanView, tube_mesh
 from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments
 from ambit_lab.viz.viser_robot import ViserRobot
+from ambit_lab.viz.waist_curves import WaistCurves
 from ambit_lab.viz.workbench.config import WorkbenchCfg
 from ambit_lab.viz.workbench.worker import ScenePainter
 
@@ -114,6 +115,7 @@ class TabScene:
         self.task_view = TaskView(api)
         self.fan_view = FanView(api)
         self.sample_view = FanView(api, prefix="/samples", radius_m=SAMPLE_RADIUS_M, sides=4)
+        self.waist = WaistCurves(api, robot)  # the chest paths, magnified about the home chest
         self.ghosts = GhostRobots(api, robot.mj_model)
         self._ghost_mj: list[mujoco.MjData] = []
         self._shapes: dict[str, _Shape] = {}
@@ -180,6 +182,7 @@ class TabScene:
         def paint() -> None:
             self._fan_p, self._fan_style = p, None
             self.fan_view.show_curves(self.magnify(p))
+            self.waist.show(fan.samples)
 
         self.painter.submit("fan", paint)
 
@@ -190,6 +193,7 @@ class TabScene:
         def paint() -> None:
             self._fan_style = style
             self.fan_view.restyle(*style)
+            self.waist.restyle(*style)
 
         self.painter.submit("fan_style", paint)
 
@@ -208,11 +212,16 @@ class TabScene:
                 self.sample_view.show_curves(self.magnify(self._sample_p))
                 if self._sample_style is not None:
                     self.sample_view.restyle(*self._sample_style)
+            self.waist.set_magnification(m)
             xy = (float(self.p_center[0]), float(self.p_center[1]))
             self._paint_constraints(self._items, xy)
             self._paint_scale_bar()
 
         self.painter.submit("magnification", paint)
+
+    def set_waist_visible(self, visible: bool) -> None:
+        """Show or hide the waist curves."""
+        self.painter.submit("waist_visible", lambda: self.waist.set_visible(visible))
 
     def _paint_scale_bar(self) -> None:
         for node in self._scale_bar:

@@ -19,6 +19,7 @@ from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import Fan, FanCounts
 from ambit_lab.tasks import Task
 from ambit_lab.viz.playback import Execution
+from ambit_lab.viz.workbench.panel_state import CoordsState, HardwareLogState
 from ambit_lab.viz.workbench.sampling import SampleResult
 from ambit_lab.viz.workbench_state import WorkbenchState
 
@@ -103,11 +104,14 @@ class TabState:
         playing: the playback clock runs; speed: its rate [-].
         magnification: the pelvis curves and constraint shapes are drawn this many times their
             true size about the home pelvis [-] (1: true scale).
+        waist_curves: the waist curves (chest paths) are drawn.
         sample: the Sample panel.
         forms: the GUI's forms (new task, paths).
         progress: fraction done of a running generation (None: none running).
         notes: one status line per panel (``task``, ``constraints``, ``execution``, ``state``).
         last_refilter_s: wall time of the last refilter [s].
+        coords: the strategy-coordinate panel as drawn.
+        hwlog: the hardware-log viewer (while a log is open, the playback replays it).
     """
 
     saved: WorkbenchState
@@ -123,11 +127,15 @@ class TabState:
     playing: bool = False
     speed: float = 1.0
     magnification: float = 1.0
+    waist_curves: bool = True
     sample: SampleState = field(default_factory=lambda: SampleState(ckpt=""))
     forms: Forms = field(default_factory=Forms)
     progress: float | None = None
     notes: dict[str, str] = field(default_factory=dict)
     last_refilter_s: float = math.nan
+    # the strategy-coordinate panel and the hardware-log viewer
+    coords: CoordsState = field(default_factory=CoordsState)
+    hwlog: HardwareLogState = field(default_factory=HardwareLogState)
 
     # read-only views of the saved part, the names the callers use
     @property
@@ -156,7 +164,10 @@ class TabState:
 
     @property
     def duration_s(self) -> float:
-        """The task's duration [s] (0 without a task)."""
+        """The playback's duration [s]: the open hardware log's, else the task's (0 without a
+        task)."""
+        if self.hwlog.active:
+            return self.hwlog.duration_s
         return 0.0 if self.task is None else float(self.task.duration_s)
 
     def to_dict(self) -> dict[str, object]:

@@ -34,10 +34,13 @@ from ambit_lab.planner.fan import (
 from ambit_lab.tasks import Task, load_task_file, read_shard, task_from_dict, task_to_dict
 from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.playback import Execution, execution_figure
+from ambit_lab.viz.plot_cursor import TimeCursor
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.workbench.clock import PlaybackClock
 from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.coords import CoordsPanel, sample_verdicts
 from ambit_lab.viz.workbench.gui import TabGui
+from ambit_lab.viz.workbench.hwlog import HardwareLogPanel
 from ambit_lab.viz.workbench.sampling import SamplePlanner, feasible_samples
 from ambit_lab.viz.workbench.scene import TabScene
 from ambit_lab.viz.workbench.state import SampleState, TabState
@@ -73,6 +76,16 @@ class Tab:
         self.jobs = KeyedWorker("tab-jobs")
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
         self.clock = PlaybackClock(self._tick, lambda: self.state.playing)
+        # -- the strategy-coordinate panel, the hardware-log viewer, the plots' time cursor
+        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.08)  # figures after the answer
+        waist = tuple(rob.index.joint_names[i] for i in rob.index.groups["waist"])
+        self.coords = CoordsPanel(api, waist, self.select, self.plot_jobs.submit)
+        self.hwlog = HardwareLogPanel(self)
+        self.cursor = TimeCursor(  # a cursor move is small: it does not wait for the delay
+            [self.gui.exec_plot, self.coords.plot, self.hwlog.plot],
+            lambda key, fn: self.plot_jobs.submit(key, fn, urgent=True),
+        )
+        self.scene.waist.on_pick(self.select)  # a click on a waist curve selects too
         if indices:
             self.load_episode(indices[0])
         self.jobs.submit("warm", self._warm_sampler)
@@ -92,6 +105,7 @@ class Tab:
         """Block until the tab's jobs and scene updates are done (tests, scripts)."""
         deadline = time.monotonic() + timeout_s
         ok = self.jobs.wait_idle(timeout_s)
+        ok = ok and self.plot_jobs.wait_idle(max(0.0, deadline - time.monotonic()))
         return ok and self.scene.painter.wait_idle(max(0.0, deadline - time.monotonic()))
 
     # -- task and episode ----------------------------------------------------------------------
@@ -197,6 +211,12 @@ class Tab:
             self.state.magnification = m
             self.gui.show_magnification(self.state)
             self.scene.set_magnification(m)
+
+    def set_waist_curves(self, visible: bool) -> None:
+        """Show or hide the waist curves (the chest point's path of each candidate)."""
+        with self.lock:
+            self.state.waist_curves = bool(visible)
+            self.scene.set_waist_visible(self.state.waist_curves)
 
     def add_ghost(self) -> None:
         st = self.state
@@ -346,18 +366,13 @@ class Tab:
         rgb, opacity = fan_styles(valid, st.mask, st.selected)
         self.scene.style_fan(rgb, opacity, st.violating)
         self._style_samples()
+        self.coords.refresh(st)
 
     def _style_samples(self) -> None:
         sp = self.state.sample
         if sp.result is None:
             return
-        sel = sp.result.selection
-        failed = np.zeros(sp.n_drawn, dtype=bool)
-        chosen = None
-        if sel is not None:
-            for i, v in sel.verdicts:
-                failed[i] = not v.passed
-            chosen = sel.index
+        failed, chosen = sample_verdicts(sp.result)
         self.scene.style_samples(*sample_styles(sp.feasible, failed, chosen))
 
     # -- samples -------------------------------------------------------------------------------
@@ -421,6 +436,7 @@ class Tab:
                         self.gui.show_samples(st)
 
             self.scene.show_samples(result.p_world_pelvis, style, after=drawn)
+            self.coords.refresh(st)
         self._reselect()
 
     def _reselect(self) -> None:
@@ -448,6 +464,7 @@ class Tab:
             self.gui.show_samples(st)
             self.api.flush()
             self._style_samples()
+            self.coords.refresh(st)
 
     # -- execution and playback ----------------------------------------------------------------
     def _show_execution(self) -> None:
@@ -468,10 +485,13 @@ class Tab:
             st.saved.playback_t_s = float(min(max(t_s, 0.0), st.duration_s))
             self.gui.show_time(st)
             self._pose_robot()
+            self.cursor.update(st.playback_t_s, st.playing)
 
     def _pose_robot(self) -> None:
         st = self.state
-        if st.execution is not None:
+        if st.hwlog.active:  # the open hardware log: measured joints, the plan as a ghost
+            self.hwlog.pose(st.playback_t_s)
+        elif st.execution is not None:
             q = st.execution.q_at(st.playback_t_s)
             self.scene.pose_robot(self.data.robot.qpos_from_q(q))
 
@@ -483,7 +503,9 @@ class Tab:
             st.playing = True
 
     def pause(self) -> None:
-        self.state.playing = False
+        with self.lock:
+            self.state.playing = False
+            self.cursor.update(self.state.playback_t_s, playing=False)  # exactly where it stopped
 
     def set_speed(self, speed: float) -> None:
         self.state.speed = float(speed)
@@ -577,6 +599,7 @@ class Tab:
         self.closed = True
         self.clock.close()
         self.jobs.close()
+        self.plot_jobs.close()
         self.scene.close()
 
 

@@ -1,0 +1,196 @@
+"""The eight strategy coordinates over time as a plotly figure (a JSON dict): one subplot per
+coordinate (pelvis position x, y, z [cm], pelvis rotation vector x, y, z [deg], the two waist
+angles [deg], all deviations from home), one line per oracle candidate coloured as the 3-D fan
+(:func:`~ambit_lab.viz.fan.fan_styles`: valid green, invalid orange, struck out grey, dotted
+and faded, the selected one blue and wider) and one dashed line per drawn sample
+(:func:`~ambit_lab.viz.fan.sample_styles`).
+
+The lines of one style in one subplot share a trace (:func:`merge_lines`; about 50 traces for
+41 candidates and 16 samples instead of 456): in headless Chromium a ``Plotly.react`` of the
+figure with one trace per line took 350-600 ms, whatever changed, which a time cursor moving
+at 4 Hz cannot afford. Each trace's ``meta`` says ``{"kind": "oracle" | "sample",
+"coord": c, "k": [the lines it holds]}``; ``per_candidate=True`` gives one trace per line.
+Each line keeps the samples Ramer-Douglas-Peucker keeps at half a percent of the subplot's
+height. Built as plain dicts (plotly's validation of 300-odd traces costs about 0.25 s); plotly
+accepts the result (a test checks it).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ambit_lab.control.strategy import N_COORDS
+from ambit_lab.viz.lines import simplify_polyline
+from ambit_lab.viz.plot_cursor import axis_suffix, subplot_layout
+
+#: Display scale of each coordinate: metres to cm, radians to degrees.
+COORD_SCALE = (100.0, 100.0, 100.0, *(math.degrees(1.0),) * 5)
+POSITION_NAMES = ("pelvis x [cm]", "pelvis y [cm]", "pelvis z [cm]")
+ROTATION_NAMES = ("pelvis rot x [deg]", "pelvis rot y [deg]", "pelvis rot z [deg]")
+SELECTED_WIDTH = 2.5  # [px]
+LINE_WIDTH = 1.0  # [px]
+SIMPLIFY_TOL = 0.005  # a drawn curve stays within 0.5% of its subplot's height of every sample
+
+
+def coord_names(waist_joint_names: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """Subplot titles of the 8 coordinates, the waist's from its joint names
+    (``waist_roll_joint`` -> ``waist roll [deg]``)."""
+    waist = tuple(f"{n.removesuffix('_joint').replace('_', ' ')} [deg]" for n in waist_joint_names)
+    return POSITION_NAMES + ROTATION_NAMES + waist
+
+
+class CurveStyle(NamedTuple):
+    """Styles of K lines: colours (K, 3) uint8, opacities (K,), dotted (K,) (struck out),
+    wide (K,) (selected or chosen)."""
+
+    rgb: np.ndarray
+    opacity: np.ndarray
+    dotted: np.ndarray
+    wide: np.ndarray
+
+
+class CoordLines(NamedTuple):
+    """K curves of the 8 coordinates: times (N,) [s], deviations (K, N, 8) [m, rad], labels
+    (K,), styles."""
+
+    t_s: np.ndarray
+    z_dev: np.ndarray
+    labels: tuple[str, ...]
+    style: CurveStyle
+
+
+def _simplified(t: np.ndarray, y: np.ndarray, span_y: float, tol: float) -> np.ndarray:
+    """Indices of the samples of a curve y(t) (N,) kept by Ramer-Douglas-Peucker at ``tol``,
+    with t normalised by its span and y by ``span_y`` (the subplot's): a fraction of the plot's
+    width and height."""
+    span_t = float(np.ptp(t)) or 1.0
+    pts = np.column_stack([t / span_t, y / span_y, np.zeros(len(t))])
+    return simplify_polyline(pts, tol)
+
+
+def _lines(lines: CoordLines, kind: str, dash: str, tol: float) -> list[dict[str, Any]]:
+    """One trace per curve per coordinate (trace i: coordinate i // K, curve i % K)."""
+    t = np.asarray(lines.t_s, dtype=float)
+    st = lines.style
+    out = []
+    for c in range(N_COORDS):
+        ax = axis_suffix(c)
+        y_all = COORD_SCALE[c] * np.asarray(lines.z_dev[..., c])
+        span = float(np.ptp(y_all)) or 1.0
+        for k, label in enumerate(lines.labels):
+            y = y_all[k]
+            idx = _simplified(t, y, span, tol) if tol > 0 else np.arange(len(t))
+            r, g, b = (int(v) for v in st.rgb[k])
+            out.append(
+                {
+                    "type": "scatter",
+                    "mode": "lines",
+                    "x": np.round(t[idx], 3).tolist(),
+                    "y": np.round(y[idx], 2).tolist(),  # 0.1 mm, 0.01 deg
+                    "xaxis": f"x{ax}",
+                    "yaxis": f"y{ax}",
+                    "name": label,
+                    "meta": {"kind": kind, "k": [k], "coord": c},
+                    "line": {
+                        "color": f"rgb({r},{g},{b})",
+                        "width": SELECTED_WIDTH if st.wide[k] else LINE_WIDTH,
+                        "dash": "dot" if st.dotted[k] else dash,
+                    },
+                    "opacity": round(float(st.opacity[k]), 3),
+                    "showlegend": False,
+                    "hovertemplate": f"{label}<br>t %{{x:.2f}} s: %{{y:.2f}}<extra></extra>",
+                }
+            )
+    return out
+
+
+def merge_lines(traces: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The traces of one subplot and one style joined into one trace (curves separated by a
+    gap), in first-seen order: about 6 traces per subplot instead of one per curve. Each
+    point's ``text`` is its curve's label (the hover names the candidate); ``meta["k"]`` lists
+    the curves, in order."""
+    groups: dict[tuple, dict[str, Any]] = {}
+    for tr in traces:
+        line = tr["line"]
+        key = (
+            tr["xaxis"],
+            tr["meta"]["kind"],
+            line["color"],
+            line["dash"],
+            line["width"],
+            tr["opacity"],
+        )
+        g = groups.get(key)
+        if g is None:
+            g = groups[key] = {
+                **{k: v for k, v in tr.items() if k not in ("x", "y", "name", "hovertemplate")},
+                "meta": {**tr["meta"], "k": []},
+                "x": [],
+                "y": [],
+                "text": [],
+                "hovertemplate": "%{text}<br>t %{x:.2f} s: %{y:.2f}<extra></extra>",
+            }
+        if g["x"]:
+            g["x"].append(None)
+            g["y"].append(None)
+            g["text"].append("")
+        g["x"] += tr["x"]
+        g["y"] += tr["y"]
+        g["text"] += [tr["name"].split()[0]] * len(tr["x"])
+        g["meta"]["k"] += tr["meta"]["k"]
+    return list(groups.values())
+
+
+def coordinate_figure(
+    oracle: CoordLines,
+    samples: CoordLines | None,
+    names: tuple[str, ...],
+    revision: str,
+    *,
+    per_candidate: bool = False,
+    tol: float = SIMPLIFY_TOL,
+) -> dict[str, Any]:
+    """The figure (plotly JSON) of the oracle candidates' and the samples' coordinates.
+
+    Args:
+        oracle: the fan's K candidates.
+        samples: the drawn samples (None: none drawn).
+        names: the 8 subplot titles (:func:`coord_names`).
+        revision: the data's revision (``layout.datarevision``).
+        per_candidate: one trace per curve per coordinate (8 (K + S) traces); by default the
+            curves of one style in one subplot share a trace (:func:`merge_lines`): in
+            headless Chromium ``Plotly.react`` of 328 traces took 350-600 ms, whatever changed.
+        tol: each curve keeps the samples Ramer-Douglas-Peucker keeps at this fraction of its
+            subplot's span (0: every sample).
+    """
+    layout = subplot_layout(4, 2, tuple(names), v_gap=0.08)
+    layout.update(
+        datarevision=revision,
+        showlegend=False,
+        hovermode="closest",
+        margin={"l": 30, "r": 8, "t": 22, "b": 24},
+        font={"size": 9},
+    )
+    for ann in layout.get("annotations", []):
+        ann["font"] = {"size": 10}
+    for i in (6, 7):
+        layout[f"xaxis{axis_suffix(i)}"]["title"] = {"text": "t [s]", "standoff": 2}
+    data = _lines(oracle, "oracle", "solid", tol)
+    if samples is not None and len(samples.labels):
+        data += _lines(samples, "sample", "dash", tol)
+    if not per_candidate:  # the wide (selected, chosen) lines drawn last, on top
+        data = sorted(merge_lines(data), key=lambda tr: tr["line"]["width"] > LINE_WIDTH)
+    return {"data": data, "layout": layout}
+
+
+__all__ = [
+    "COORD_SCALE",
+    "CoordLines",
+    "CurveStyle",
+    "coord_names",
+    "coordinate_figure",
+    "merge_lines",
+]

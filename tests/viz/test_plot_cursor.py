@@ -1,0 +1,81 @@
+"""Plots with a time cursor on a real viser server: a cursor move re-sends the layout with one
+line per subplot and keeps the data and its revision; new data gets a new revision; during
+playback the cursors move at most every period, exactly when paused."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Iterator
+
+import plotly.graph_objects as go
+import pytest
+import viser
+from plotly.subplots import make_subplots
+
+from ambit_lab.viz.plot_cursor import CursorPlot, TimeCursor
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[viser.ViserServer]:
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+def _sent(plot: CursorPlot) -> dict:
+    """What the browser receives: the panel's JSON prop."""
+    return json.loads(plot.handle._plotly_json_str)
+
+
+def test_cursor_move_keeps_data_and_revision(server: viser.ViserServer) -> None:
+    """A 3-row figure: the cursor is 3 vertical lines at t on the 3 x axes; moving it changes
+    only those shapes (same data, same datarevision); showing a new figure bumps the revision."""
+    fig = make_subplots(rows=3, cols=1, shared_xaxes=True)
+    for r in range(3):
+        fig.add_scatter(x=[0, 1, 2], y=[r, r + 1, r], row=r + 1, col=1)
+    fig.add_hline(y=0.5, row=1, col=1)
+    plot = CursorPlot(server.gui.add_plotly(go.Figure()))
+    plot.show(fig)
+    first = _sent(plot)
+    plot.set_cursor(1.25)
+    moved = _sent(plot)
+    cursors = [s for s in moved["layout"]["shapes"] if s.get("name") == "cursor"]
+    assert [(s["xref"], s["yref"], s["x0"]) for s in cursors] == [
+        ("x", "y domain", 1.25),
+        ("x2", "y2 domain", 1.25),
+        ("x3", "y3 domain", 1.25),
+    ]
+    assert len(moved["layout"]["shapes"]) == 1 + 3  # the figure's own line kept
+    assert moved["data"] == first["data"]
+    assert moved["layout"]["datarevision"] == first["layout"]["datarevision"]
+    assert plot.stats.cursor_moves == 1 and plot.stats.cursor_ms < 20.0
+    plot.show(fig)
+    again = _sent(plot)
+    assert again["layout"]["datarevision"] != first["layout"]["datarevision"]
+    assert [s["x0"] for s in again["layout"]["shapes"] if s.get("name") == "cursor"] == [1.25] * 3
+
+
+def test_time_cursor_throttles_playback_not_pauses(server: viser.ViserServer) -> None:
+    """Twenty playback ticks within 0.1 s move the cursor once (the first); a pause moves it at
+    once to the exact time; ticks 0.25 s apart each move it."""
+    plot = CursorPlot(server.gui.add_plotly(go.Figure()))
+    plot.show(go.Figure(go.Scatter(x=[0, 5], y=[0, 1])))
+    sent: list[float] = []
+
+    def submit(_: str, fn: Callable[[], None]) -> None:  # run at once, as a worker would
+        fn()
+        sent.append(plot.cursor_s or 0.0)
+
+    cursor = TimeCursor([plot], submit, period_s=0.25)
+    for i in range(20):
+        cursor.update(0.05 * i, playing=True)
+        time.sleep(0.005)
+    assert sent == [0.0]
+    cursor.update(0.977, playing=False)
+    assert plot.cursor_s == 0.977 and len(sent) == 2
+    time.sleep(0.26)
+    cursor.update(1.2, playing=True)
+    time.sleep(0.26)
+    cursor.update(1.5, playing=True)
+    assert sent[-2:] == [1.2, 1.5]
