@@ -71,25 +71,42 @@ def _simplified(t: np.ndarray, y: np.ndarray, span_y: float, tol: float) -> np.n
     return simplify_polyline(pts, tol)
 
 
-def _lines(lines: CoordLines, kind: str, dash: str, tol: float) -> list[dict[str, Any]]:
-    """One trace per curve per coordinate (trace i: coordinate i // K, curve i % K)."""
+#: Each line's points as drawn, per coordinate: ``points[c][k] = (x, y)`` ([s], display units).
+Points = list[list[tuple[list[float], list[float]]]]
+
+
+def curve_points(lines: CoordLines, tol: float = SIMPLIFY_TOL) -> Points:
+    """The points drawn of K lines: each simplified at ``tol`` of its subplot's span (0: every
+    sample), y rounded to 0.01 of its unit (0.1 mm, 0.01 deg). The costly part of a figure
+    (about 0.2 s for 41 candidates): compute once per data, restyle freely."""
     t = np.asarray(lines.t_s, dtype=float)
+    out: Points = []
+    for c in range(N_COORDS):
+        y_all = COORD_SCALE[c] * np.asarray(lines.z_dev[..., c])
+        span = float(np.ptp(y_all)) or 1.0
+        row = []
+        for y in y_all:
+            idx = _simplified(t, y, span, tol) if tol > 0 else np.arange(len(t))
+            row.append((np.round(t[idx], 3).tolist(), np.round(y[idx], 2).tolist()))
+        out.append(row)
+    return out
+
+
+def _lines(lines: CoordLines, points: Points, kind: str, dash: str) -> list[dict[str, Any]]:
+    """One trace per line per coordinate (trace i: coordinate i // K, line i % K)."""
     st = lines.style
     out = []
     for c in range(N_COORDS):
         ax = axis_suffix(c)
-        y_all = COORD_SCALE[c] * np.asarray(lines.z_dev[..., c])
-        span = float(np.ptp(y_all)) or 1.0
         for k, label in enumerate(lines.labels):
-            y = y_all[k]
-            idx = _simplified(t, y, span, tol) if tol > 0 else np.arange(len(t))
             r, g, b = (int(v) for v in st.rgb[k])
+            x, y = points[c][k]
             out.append(
                 {
                     "type": "scatter",
                     "mode": "lines",
-                    "x": np.round(t[idx], 3).tolist(),
-                    "y": np.round(y[idx], 2).tolist(),  # 0.1 mm, 0.01 deg
+                    "x": x,
+                    "y": y,
                     "xaxis": f"x{ax}",
                     "yaxis": f"y{ax}",
                     "name": label,
@@ -152,6 +169,7 @@ def coordinate_figure(
     *,
     per_candidate: bool = False,
     tol: float = SIMPLIFY_TOL,
+    points: tuple[Points, Points | None] | None = None,
 ) -> dict[str, Any]:
     """The figure (plotly JSON) of the oracle candidates' and the samples' coordinates.
 
@@ -165,6 +183,8 @@ def coordinate_figure(
             headless Chromium ``Plotly.react`` of 328 traces took 350-600 ms, whatever changed.
         tol: each curve keeps the samples Ramer-Douglas-Peucker keeps at this fraction of its
             subplot's span (0: every sample).
+        points: the oracle's and the samples' :func:`curve_points` of these lines, computed
+            before (None: computed here at ``tol``).
     """
     layout = subplot_layout(4, 2, tuple(names), v_gap=0.08)
     layout.update(
@@ -178,9 +198,14 @@ def coordinate_figure(
         ann["font"] = {"size": 10}
     for i in (6, 7):
         layout[f"xaxis{axis_suffix(i)}"]["title"] = {"text": "t [s]", "standoff": 2}
-    data = _lines(oracle, "oracle", "solid", tol)
-    if samples is not None and len(samples.labels):
-        data += _lines(samples, "sample", "dash", tol)
+    if points is None:
+        points = (
+            curve_points(oracle, tol),
+            None if samples is None else curve_points(samples, tol),
+        )
+    data = _lines(oracle, points[0], "oracle", "solid")
+    if samples is not None and len(samples.labels) and points[1] is not None:
+        data += _lines(samples, points[1], "sample", "dash")
     if not per_candidate:  # the wide (selected, chosen) lines drawn last, on top
         data = sorted(merge_lines(data), key=lambda tr: tr["line"]["width"] > LINE_WIDTH)
     return {"data": data, "layout": layout}
@@ -190,7 +215,9 @@ __all__ = [
     "COORD_SCALE",
     "CoordLines",
     "CurveStyle",
+    "Points",
     "coord_names",
     "coordinate_figure",
+    "curve_points",
     "merge_lines",
 ]

@@ -2,13 +2,15 @@
 the cursors of a tab's plots during playback (:class:`TimeCursor`).
 
 viser 1.1's plotly panel takes a whole figure at a time (no partial update, no click events),
-so a cursor move re-sends the figure. Two things keep that cheap:
+so a cursor move re-sends the figure and the page runs ``Plotly.react`` on all of it:
 
-- the figure's data JSON is serialised once per figure (:meth:`CursorPlot.show`); a cursor
-  move re-serialises only the layout (a few hundred bytes) and splices the two;
-- the layout carries ``datarevision``, unchanged by a cursor move: plotly.js's
-  ``Plotly.react`` then skips diffing the data arrays and only redraws the cursor shapes.
-  A figure whose data changed gets a new revision (the caller's, or a counter).
+- the server serialises the figure's data once (:meth:`CursorPlot.show`); a cursor move
+  re-serialises only the layout and splices the two (under a millisecond);
+- the layout carries ``datarevision``, unchanged by a cursor move, so ``Plotly.react`` does
+  not diff the data arrays; a figure whose data changed gets a new revision (the caller's, or
+  a counter). The page's cost is still about proportional to the number of traces
+  (``benchmarks/bench_plot_cursor.py``), which is why the workbench throttles the moves during
+  playback (:class:`TimeCursor`) and merges the coordinate plot's lines into few traces.
 
 The cursor is one vertical line per subplot (``xref`` the subplot's x axis, ``yref`` its y
 axis' domain), at the playback time.

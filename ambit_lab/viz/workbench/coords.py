@@ -6,9 +6,11 @@ The picker stands in for clicks on the lines: viser 1.1's plotly panel forwards 
 events to Python (``GuiPlotlyHandle`` has no click callback), so a line cannot be clicked;
 hovering a line names its candidate, and the picker (or a click on the 3-D curve) selects it.
 
-The figure is built off the GUI's callback threads (``submit``: the tab's plot worker), so the
-answer to an edit ("survive: N") leaves first; a figure of 41 candidates and 16 samples is
-about 450 traces, built and serialised in 20-30 ms.
+The figure is built off the GUI's callback threads (``submit``: the tab's plot worker, which
+waits 150 ms, after the scene's batch), so the answer to an edit ("survive: N") leaves first.
+The lines are simplified once per fan and per draw (about 0.2 s for 41 candidates); a restyle
+(tolerance, constraints, selection) then costs about 10 ms of server CPU: 3 ms to build the
+8 x (41 + 16) lines merged into a few dozen traces, the rest to serialise and send them.
 """
 
 from __future__ import annotations
@@ -21,7 +23,14 @@ import numpy as np
 import viser
 
 from ambit_lab.planner.fan import tolerance_index
-from ambit_lab.viz.coords_figure import CoordLines, CurveStyle, coord_names, coordinate_figure
+from ambit_lab.viz.coords_figure import (
+    CoordLines,
+    CurveStyle,
+    Points,
+    coord_names,
+    coordinate_figure,
+    curve_points,
+)
 from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.plot_cursor import CursorPlot
 from ambit_lab.viz.workbench.gui import _set, empty_figure
@@ -76,8 +85,13 @@ class CoordsPanel:
         self.select = select
         self.submit = submit
         self._quiet = False
-        self._key: tuple[int, int] | None = None  # (fan, draw) of the data revision
+        self._key: tuple[int, int] | None = None  # (fan number, draw) of the data revision
+        self._fan: object = None  # the fan shown (held: its number stays its own)
+        self._fans = 0  # fans shown so far
         self._revision = 0
+        # the simplified lines, computed once per fan and per draw: (key, points)
+        self._oracle_points: tuple[int, Points] | None = None
+        self._sample_points: tuple[int, Points | None] | None = None
         self._labels: tuple[str, ...] = ()
         self.last_lines: tuple[CoordLines, CoordLines | None] | None = None  # (oracle, samples)
         g = api.gui
@@ -133,7 +147,9 @@ class CoordsPanel:
                 labels=tuple(f"sample {i}" for i in range(r.n_samples)),
                 style=CurveStyle(s_rgb, s_opacity, ~feasible, _one_hot(r.n_samples, chosen)),
             )
-        key = (id(fan), 0 if sp.result is None else sp.result.run)
+        if fan is not self._fan:
+            self._fan, self._fans = fan, self._fans + 1
+        key = (self._fans, 0 if sp.result is None else sp.result.run)
         if key != self._key:
             self._key = key
             self._revision += 1
@@ -142,7 +158,12 @@ class CoordsPanel:
 
         def build() -> None:
             t0 = time.perf_counter()
-            self.plot.show(coordinate_figure(oracle, samples, self.names, revision))
+            if self._oracle_points is None or self._oracle_points[0] != key[0]:
+                self._oracle_points = (key[0], curve_points(oracle))
+            if self._sample_points is None or self._sample_points[0] != key[1]:
+                self._sample_points = (key[1], None if samples is None else curve_points(samples))
+            points = (self._oracle_points[1], self._sample_points[1])
+            self.plot.show(coordinate_figure(oracle, samples, self.names, revision, points=points))
             st.coords = CoordsState(
                 figures=st.coords.figures + 1,
                 revision=revision,

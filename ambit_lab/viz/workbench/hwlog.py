@@ -158,8 +158,14 @@ class HardwareLogPanel:
                 analysis = analyze(self.robot, log, cmd)  # the pair: seal, robot, joints
                 measured, planned = replays(self.robot, log, cmd)
         except (HardwareError, ModelError, OSError) as err:
+            reason = str(err)
+            if isinstance(err, FileNotFoundError) and not Path(log_path).exists():
+                reason += (
+                    f" (a simulated log of the file: `ambit hw simulate {command_path} "
+                    f"--out {log_path}`)"
+                )
             with self.tab.lock:
-                self._refuse(str(err))
+                self._refuse(reason)
             return
         figure = hardware_log_figure(analysis, self.arm_joints)
         with self.tab.lock:

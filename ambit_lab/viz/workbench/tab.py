@@ -77,7 +77,7 @@ class Tab:
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
         self.clock = PlaybackClock(self._tick, lambda: self.state.playing)
         # -- the strategy-coordinate panel, the hardware-log viewer, the plots' time cursor
-        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.08)  # figures after the answer
+        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.15)  # figures after the scene
         waist = tuple(rob.index.joint_names[i] for i in rob.index.groups["waist"])
         self.coords = CoordsPanel(api, waist, self.select, self.plot_jobs.submit)
         self.hwlog = HardwareLogPanel(self)
