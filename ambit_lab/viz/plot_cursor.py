@@ -32,7 +32,7 @@ import viser
 from plotly.subplots import make_subplots
 
 CURSOR_LINE = {"color": "rgba(20,20,20,0.75)", "width": 1.5}
-CURSOR_PERIOD_S = 0.25  # during playback the cursors move at most every 0.25 s (4 Hz)
+CURSOR_PERIOD_S = 0.25  # during playback the cursors move at most every 0.25 s (4 Hz) by default
 _XAXIS = re.compile(r"^xaxis(\d*)$")
 
 

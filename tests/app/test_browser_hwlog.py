@@ -10,10 +10,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from ambit_lab.hardware import load_command_file, simulate_supported, write_log
 from ambit_lab.model import Robot
+from ambit_lab.planner.fan import tolerance_index
 from ambit_lab.provenance import REPO
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, wait_for_text_js
 
@@ -29,6 +31,13 @@ COORDS_JS = """() => {
   return {n: g.data.length,
           d: Array.from(g.querySelectorAll('.shapelayer path')).map(p => p.getAttribute('d'))};
 }"""
+
+
+#: The hardware log's graph div (its traces are named).
+HW_PLOT_JS = (
+    "Array.from(document.querySelectorAll('.js-plotly-plot'))"
+    ".find(e => e.data && e.data.some(t => t.name === 'pelvis measured'))"
+)
 
 
 def _until(page: Any, js: str, changed: Any, timeout_s: float = 10.0) -> float:
@@ -56,7 +65,8 @@ def test_coordinates_and_hardware_log_in_chromium(
 ) -> None:
     """The coordinate plot renders the traces the server sent and its cursor moves on a seek
     (median latency printed); the E5 ep 5 b1 log simulated here opens from the page's "Open log",
-    replays on Play, and the page shows its analysis."""
+    replays on Play (until Pause), and the page shows its analysis. The panel's picker, used in
+    the page, selects its candidate."""
     playwright = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
     log = write_log(simulate_supported(r1, load_command_file(COMMAND)), tmp_path / "ep5_b1.parquet")
     SHOTS.mkdir(parents=True, exist_ok=True)
@@ -96,10 +106,22 @@ def test_coordinates_and_hardware_log_in_chromium(
                 f"{stats.figure_ms:.1f} ms per full figure"
             )
             assert len(page.evaluate(js)["d"]) >= 8
-            time.sleep(1.0)
+
+            # the panel's picker selects, as a click on a line would (viser sends no plot clicks)
+            ok = np.flatnonzero(
+                tab.fan.valid[:, tolerance_index(tab.state.tolerance)] & tab.state.mask
+            )
+            k = int(ok[len(ok) // 2])
+            page.get_by_role("combobox", name="select candidate").click()
+            page.get_by_role("option", name=tab.fan.label(k), exact=True).click()
+            page.wait_for_function(wait_for_text_js(f"candidate {k:02d} (dataset)"))
+            assert tab.state.selected == k and tab.wait_idle(60.0)
+            page.mouse.move(5, 740)  # off the plot: no hover toolbar in the picture
+            time.sleep(1.5)
             page.screenshot(path=str(SHOTS / "11_coordinates.png"))
 
             # the hardware log: paths in the fields, "Open log" clicked in the page
+            page.get_by_role("button", name="Clear constraints").click()
             page.get_by_text("Hardware log", exact=True).click()  # unfold the folder
             tab.hwlog.log_txt.value = str(log)
             tab.hwlog.cmd_txt.value = str(COMMAND)
@@ -108,10 +130,14 @@ def test_coordinates_and_hardware_log_in_chromium(
             assert tab.wait_idle(60.0)
             assert tab.state.hwlog.active
             page.get_by_role("button", name="Play").click()
-            time.sleep(2.0)
-            assert tab.state.playback_t_s > 0.8 and tab.state.hwlog.active
-            page.get_by_text("log time [s]").evaluate("e => e.scrollIntoView({block: 'end'})")
-            time.sleep(1.0)
+            time.sleep(1.5)
+            page.get_by_role("button", name="Pause").click()
+            assert tab.state.playback_t_s > 0.5 and tab.state.hwlog.active
+            tab.seek(3.2)  # mid-motion (the trajectory phase) for the picture
+            page.evaluate(HW_PLOT_JS + ".scrollIntoView({block: 'end'})")
+            assert tab.wait_idle(60.0)
+            page.mouse.move(5, 740)
+            time.sleep(1.5)
             page.screenshot(path=str(SHOTS / "12_hardware_log.png"))
         finally:
             browser.close()

@@ -16,6 +16,7 @@ import pytest
 from ambit_lab.hardware import (
     EncoderLog,
     HardwareError,
+    LogImportError,
     LogSchemaError,
     SealError,
     analyze,
@@ -23,12 +24,15 @@ from ambit_lab.hardware import (
     read_log,
     simulate_supported,
     verify_seal,
+    write_csv,
     write_log,
+    write_mcap,
 )
 from ambit_lab.model import Robot
 from ambit_lab.planner.fan import tolerance_index
 from ambit_lab.provenance import REPO
 from ambit_lab.viz.fan import SELECTED_RGB, fan_styles
+from ambit_lab.viz.workbench.hwlog import read_encoder_log
 
 COMMAND = REPO / "results" / "e5" / "commands" / "ep5_b1.json"
 STALE_LOG = REPO / "results" / "e5" / "logs" / "ep5_b1_pd.parquet"  # an older E5 run's log
@@ -116,7 +120,8 @@ def test_picker_and_waist_curve_select(open_tab: Callable[[], Any]) -> None:
 def test_cursor_follows_seek_and_playback_throttled(open_tab: Callable[[], Any]) -> None:
     """A seek puts the cursor of the coordinate plot (one line per subplot) and of the execution
     plot at that time; during 1 s of playback (20 clock ticks) the cursor moves at most
-    1 / 0.25 s + 2 times, and on pause it stands at the paused time."""
+    1 s / period + 2 times (the workbench's period: 0.5 s), and on pause it stands at the
+    paused time."""
     s = open_tab()
     s.load_episode(7)
     s.seek(1.3)
@@ -136,7 +141,8 @@ def test_cursor_follows_seek_and_playback_throttled(open_tab: Callable[[], Any])
         f"cursor: {moves} moves in 1 s of playback; server side {s.coords.plot.stats.cursor_ms:.2f}"
         f" ms and {s.coords.plot.stats.message_bytes} bytes per move (coordinate plot)"
     )
-    assert 2 <= moves <= 6
+    assert s.cursor.period_s == s.cfg.cursor_period_s == 0.5
+    assert 2 <= moves <= 1.0 / s.cursor.period_s + 2
     assert s.state.playback_t_s > 0.5
     assert s.coords.plot.cursor_s == round(s.state.playback_t_s, 3)
     assert s.gui.exec_plot.cursor_s == round(s.state.playback_t_s, 3)
@@ -279,3 +285,20 @@ def test_bad_pairs_are_refused_with_the_library_reason(
         assert s.state.duration_s == pytest.approx(s.state.task.duration_s)
     assert "does not match the seal" in str(seal_err.value)
     assert "missing column" in str(schema_err.value)
+
+
+def test_logs_open_in_every_format(sim_log: tuple[Path, EncoderLog], tmp_path: Path) -> None:
+    """The viewer reads a log by its suffix: parquet, CSV and MCAP give the same log; another
+    suffix is refused with the formats it takes."""
+    _, log = sim_log
+    cut = {name: getattr(log, name)[:50] for name in log.__dataclass_fields__ if name != "header"}
+    small = EncoderLog(header=log.header, **cut)
+    paths = [
+        write_log(small, tmp_path / "a.parquet"),
+        write_csv(small, tmp_path / "a.csv"),
+        write_mcap(small, tmp_path / "a.mcap"),
+    ]
+    for p in paths:
+        assert read_encoder_log(p).equals(small), p
+    with pytest.raises(LogImportError, match=r"\.parquet, \.csv, \.mcap"):
+        read_encoder_log(tmp_path / "a.txt")

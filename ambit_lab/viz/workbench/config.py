@@ -25,6 +25,10 @@ class WorkbenchCfg:
             :class:`~ambit_lab.viz.workbench.worker.ScenePainter`).
         ckpt: the Sample panel's default checkpoint.
         k: the Sample panel's default sample count.
+        cursor_period_s: during playback the plots' time cursors move at most this often [s]
+            (each move re-sends a figure: in headless Chromium the coordinate plot's
+            ``Plotly.react`` takes 90-150 ms, and a cursor at 4 Hz cut the playback's frame
+            rate from about 4.5 to 3 frames/s); exact on pause and seek.
     """
 
     face_ratio: float = LOD_SCENE
@@ -33,6 +37,7 @@ class WorkbenchCfg:
     scene_delay_s: float = 0.06
     ckpt: Path = DEFAULT_CKPT
     k: int = 16
+    cursor_period_s: float = 0.5
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]

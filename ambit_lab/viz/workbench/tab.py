@@ -84,6 +84,7 @@ class Tab:
         self.cursor = TimeCursor(  # a cursor move is small: it does not wait for the delay
             [self.gui.exec_plot, self.coords.plot, self.hwlog.plot],
             lambda key, fn: self.plot_jobs.submit(key, fn, urgent=True),
+            period_s=self.cfg.cursor_period_s,
         )
         self.scene.waist.on_pick(self.select)  # a click on a waist curve selects too
         if indices:
