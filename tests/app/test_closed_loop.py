@@ -105,7 +105,7 @@ def test_closed_loop_equals_ambit_rollout(
     s.seek(1.5)
     assert s.wait_idle()
     assert len(s.closed_loop.ghost.nodes) > 0
-    names = [tr.name for tr in s.gui.plot.figure.data]
+    names = [tr.get("name") for tr in s.gui.exec_plot.figure["data"]]
     assert "B1 left [cm]" in names and "left hand [cm]" in names
     s.select(0)  # a dataset candidate: the closed loop's ghost goes
     assert s.wait_idle()

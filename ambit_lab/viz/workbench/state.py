@@ -22,6 +22,7 @@ from ambit_lab.viz.playback import Execution
 from ambit_lab.viz.workbench.authoring import AuthoringState
 from ambit_lab.viz.workbench.closed_loop import ClosedLoopState
 from ambit_lab.viz.workbench.jobs import JobState
+from ambit_lab.viz.workbench.panel_state import CoordsState, HardwareLogState
 from ambit_lab.viz.workbench.sampling import SampleResult
 from ambit_lab.viz.workbench.shifts import ShiftState
 from ambit_lab.viz.workbench_state import WorkbenchState
@@ -107,6 +108,7 @@ class TabState:
         playing: the playback clock runs; speed: its rate [-].
         magnification: the pelvis curves and constraint shapes are drawn this many times their
             true size about the home pelvis [-] (1: true scale).
+        waist_curves: the waist curves (chest paths) are drawn.
         sample: the Sample panel.
         forms: the GUI's forms (new task, paths).
         job: the heavy job running (closed loop, generation, run anew), its progress and how
@@ -116,6 +118,8 @@ class TabState:
         last_refilter_s: wall time of the last refilter [s].
         authoring: the Author task panel (the edited task, t_sat, the last refused edit).
         shift: the shift presets (the payload check's masks; the payload is in ``saved``).
+        coords: the strategy-coordinate panel as drawn.
+        hwlog: the hardware-log viewer (while a log is open, the playback replays it).
     """
 
     saved: WorkbenchState
@@ -131,6 +135,7 @@ class TabState:
     playing: bool = False
     speed: float = 1.0
     magnification: float = 1.0
+    waist_curves: bool = True
     sample: SampleState = field(default_factory=lambda: SampleState(ckpt=""))
     forms: Forms = field(default_factory=Forms)
     job: JobState = field(default_factory=JobState)
@@ -139,6 +144,9 @@ class TabState:
     last_refilter_s: float = math.nan
     authoring: AuthoringState = field(default_factory=AuthoringState)
     shift: ShiftState = field(default_factory=ShiftState)
+    # the strategy-coordinate panel and the hardware-log viewer
+    coords: CoordsState = field(default_factory=CoordsState)
+    hwlog: HardwareLogState = field(default_factory=HardwareLogState)
 
     # read-only views of the saved part, the names the callers use
     @property
@@ -172,7 +180,10 @@ class TabState:
 
     @property
     def duration_s(self) -> float:
-        """The task's duration [s] (0 without a task)."""
+        """The playback's duration [s]: the open hardware log's, else the task's (0 without a
+        task)."""
+        if self.hwlog.active:
+            return self.hwlog.duration_s
         return 0.0 if self.task is None else float(self.task.duration_s)
 
     def to_dict(self) -> dict[str, object]:

@@ -35,12 +35,15 @@ from ambit_lab.planner.fan import (
 from ambit_lab.tasks import Task, load_task_file, read_shard, task_from_dict, task_to_dict
 from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.playback import Execution, execution_figure
+from ambit_lab.viz.plot_cursor import TimeCursor
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.workbench.author_panel import AuthorPanel
 from ambit_lab.viz.workbench.clock import PlaybackClock
 from ambit_lab.viz.workbench.closed_loop import ClosedLoopPanel
 from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.coords import CoordsPanel, sample_verdicts
 from ambit_lab.viz.workbench.gui import TabGui, empty_figure
+from ambit_lab.viz.workbench.hwlog import HardwareLogPanel
 from ambit_lab.viz.workbench.jobs import HeavyJobs, JobCancelledError
 from ambit_lab.viz.workbench.sampling import SamplePlanner, SampleResult, feasible_samples
 from ambit_lab.viz.workbench.scene import TabScene
@@ -82,6 +85,17 @@ class Tab:
         self.clock = PlaybackClock(self._tick, lambda: self.state.playing)
         self.author = AuthorPanel(self)  # Author task: waypoint gizmos, times, save / open
         self.shifts = ShiftPanel(self)  # shift presets in the Constraints folder
+        # -- the strategy-coordinate panel, the hardware-log viewer, the plots' time cursor
+        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.15)  # figures after the scene
+        waist = tuple(rob.index.joint_names[i] for i in rob.index.groups["waist"])
+        self.coords = CoordsPanel(api, waist, self.select, self.plot_jobs.submit)
+        self.hwlog = HardwareLogPanel(self)
+        self.cursor = TimeCursor(  # a cursor move is small: it does not wait for the delay
+            [self.gui.exec_plot, self.coords.plot, self.hwlog.plot],
+            lambda key, fn: self.plot_jobs.submit(key, fn, urgent=True),
+            period_s=self.cfg.cursor_period_s,
+        )
+        self.scene.waist.on_pick(self.select)  # a click on a waist curve selects too
         if indices:
             self.load_episode(indices[0])
         self.jobs.submit("warm", self._warm_sampler)
@@ -101,6 +115,7 @@ class Tab:
         """Block until the tab's jobs and scene updates are done (tests, scripts)."""
         deadline = time.monotonic() + timeout_s
         ok = self.jobs.wait_idle(timeout_s)
+        ok = ok and self.plot_jobs.wait_idle(max(0.0, deadline - time.monotonic()))
         return ok and self.scene.painter.wait_idle(max(0.0, deadline - time.monotonic()))
 
     # -- task and episode ----------------------------------------------------------------------
@@ -209,6 +224,12 @@ class Tab:
             self.state.magnification = m
             self.gui.show_magnification(self.state)
             self.scene.set_magnification(m)
+
+    def set_waist_curves(self, visible: bool) -> None:
+        """Show or hide the waist curves (the chest point's path of each candidate)."""
+        with self.lock:
+            self.state.waist_curves = bool(visible)
+            self.scene.set_waist_visible(self.state.waist_curves)
 
     def add_ghost(self) -> None:
         st = self.state
@@ -360,18 +381,13 @@ class Tab:
             rgb, opacity = fan_styles(valid, st.mask, st.selected)
             self.scene.style_fan(rgb, opacity, st.violating)
         self._style_samples()
+        self.coords.refresh(st)
 
     def _style_samples(self) -> None:
         sp = self.state.sample
         if sp.result is None:
             return
-        sel = sp.result.selection
-        failed = np.zeros(sp.n_drawn, dtype=bool)
-        chosen = None
-        if sel is not None:
-            for i, v in sel.verdicts:
-                failed[i] = not v.passed
-            chosen = sel.index
+        failed, chosen = sample_verdicts(sp.result)
         self.scene.style_samples(*sample_styles(sp.feasible, failed, chosen))
 
     # -- samples -------------------------------------------------------------------------------
@@ -433,6 +449,7 @@ class Tab:
                     sp.drawn_run = result.run
                     if sp.result is not None and sp.result.run == result.run:
                         self.gui.show_samples(st)
+                        self.coords.refresh(st)  # the plot after the curves and "drawn"
 
             self.scene.show_samples(result.p_world_pelvis, style, after=drawn)
         self._reselect()
@@ -463,6 +480,7 @@ class Tab:
             self.gui.show_samples(st)
             self.api.flush()
             self._style_samples()
+            self.coords.refresh(st)
 
     # -- execution and playback ----------------------------------------------------------------
     def _show_execution(self) -> None:
@@ -484,10 +502,13 @@ class Tab:
             st.saved.playback_t_s = float(min(max(t_s, 0.0), st.duration_s))
             self.gui.show_time(st)
             self._pose_robot()
+            self.cursor.update(st.playback_t_s, st.playing)
 
     def _pose_robot(self) -> None:
         st = self.state
-        if st.execution is not None:
+        if st.hwlog.active:  # the open hardware log: measured joints, the plan as a ghost
+            self.hwlog.pose(st.playback_t_s)
+        elif st.execution is not None:
             q = st.execution.q_at(st.playback_t_s)
             self.scene.pose_robot(self.data.robot.qpos_from_q(q))
         self.closed_loop.pose(st.playback_t_s)  # B1's ghost on the same clock
@@ -500,7 +521,9 @@ class Tab:
             st.playing = True
 
     def pause(self) -> None:
-        self.state.playing = False
+        with self.lock:
+            self.state.playing = False
+            self.cursor.update(self.state.playback_t_s, playing=False)  # exactly where it stopped
 
     def set_speed(self, speed: float) -> None:
         self.state.speed = float(speed)
@@ -661,6 +684,7 @@ class Tab:
         self.heavy.cancel()
         self.clock.close()
         self.jobs.close()
+        self.plot_jobs.close()
         self.scene.close()
 
 
