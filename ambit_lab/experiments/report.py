@@ -140,7 +140,7 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
         ("ours_single", "single plan at t = 0"),
     ):
         r = rows.get(name)
-        if r is None and d is not None and name not in (d["config"].get("rows") or [name]):
+        if r is None and d is not None and name not in (d.get("config", {}).get("rows") or [name]):
             continue  # a run of chosen rows (e.g. the three-seed headline rows)
         p = r["paper"] if r else {}
         ours = (
