@@ -1,5 +1,14 @@
-"""Workbench latency as the user sees it: headless Chromium (Debian's, through Playwright) clicks
-and the page is polled every 16 ms until it shows the answer.
+"""Workbench latency as the user sees it: headless Chromium (Debian's, through Playwright) acts,
+and the page itself records when the frame showing the answer was rendered.
+
+Each time runs from the page's first input event of the action (the click or keystroke as the
+page receives it) until the frame that shows the answer's text has been rendered (a
+MutationObserver sees the text, then the next animation frame and a task queued from it:
+``ambit_lab.viz.browser.time_answer``). The JSON also keeps ``polled``: from the action's start
+until a poll every 16 ms saw the text, which adds Playwright's own steps (resolving and focusing
+a field: 40-55 ms) and whatever the page did after the answer's frame before the poll ran (the
+3-D redraw that follows: 200-300 ms per frame in software WebGL). Until session 5 the headline
+was that polled time.
 
 In one run, each timed ``reps`` times (median reported):
 
@@ -42,8 +51,9 @@ from ambit_lab.provenance import RESULTS, write_json_with_provenance
 from ambit_lab.viz.browser import (
     CHROMIUM,
     CHROMIUM_ARGS,
+    Answer,
     center,
-    time_until_text,
+    time_answer,
     wait_for_text_js,
 )
 from ambit_lab.viz.workbench import survivors
@@ -88,7 +98,7 @@ def median(xs: list[float]) -> float:
     return float(statistics.median(xs))
 
 
-def bench_floor(browser: Any, reps: int) -> list[float]:
+def bench_floor(browser: Any, reps: int) -> list[Answer]:
     """Clicks on the bare app's button until its markdown shows the new count."""
     with _floor_app() as server:
         page = browser.new_page(viewport=VIEWPORT)
@@ -96,7 +106,7 @@ def bench_floor(browser: Any, reps: int) -> list[float]:
         page.get_by_text("clicks: 0").wait_for(timeout=60_000)
         xy = center(page.get_by_role("button", name=FLOOR_BUTTON))
         times = [
-            time_until_text(page, lambda: page.mouse.click(*xy), f"clicks: {i + 1}")
+            time_answer(page, lambda: page.mouse.click(*xy), f"clicks: {i + 1}")
             for i in range(reps)
         ]  # (the same settling before each click as in the workbench)
         page.close()
@@ -128,7 +138,7 @@ def open_tab(browser: Any, wb: Any, viewport: dict[str, int] = VIEWPORT) -> tupl
     return page, wb.sessions[key]
 
 
-def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[str, list[float]]:
+def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[str, list[Answer]]:
     """From a page without constraints: add a keep-out box until the page shows its count, clear
     it, ``reps`` times; then one box whose x size is typed in back and forth ``reps`` times
     until the count changes (one input event each: Playwright fill). Leaves the box (at its
@@ -144,7 +154,7 @@ def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[
     for _ in range(reps):
         xy = center(add)  # (where it is now: the panel may have scrolled)
         add_ms.append(
-            time_until_text(
+            time_answer(
                 page,
                 lambda xy=xy: page.mouse.click(*xy),  # type: ignore[misc]
                 f"constraints (1): survive: {expected} valid",
@@ -161,9 +171,11 @@ def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[
     for i in range(reps):
         size, count = sizes[(i + 1) % 2]
         edit_ms.append(
-            time_until_text(
+            time_answer(
                 page,
-                lambda s=size: size_x.fill(f"{s:.3f}"),  # type: ignore[misc]
+                # force: no actionability wait (Playwright's wait for two animation frames with
+                # the field at rest cost 20-70 ms on the workbench; a user just types)
+                lambda s=size: size_x.fill(f"{s:.3f}", force=True),  # type: ignore[misc]
                 f"constraints (1): survive: {count} valid",
                 timeout_s,
             )
@@ -173,7 +185,7 @@ def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[
 
 def bench_workbench(
     browser: Any, reps: int, face_ratio: float | None, shadows: bool, material: str | None
-) -> dict[str, list[float]]:
+) -> dict[str, list[Answer]]:
     """Add a keep-out box, clear it, again; then edit the box's x size back and forth; then
     sample (when the workbench has a Sample button)."""
     with serve_workbench(face_ratio=face_ratio, shadows=shadows, material=material) as wb:
@@ -184,7 +196,7 @@ def bench_workbench(
             k = tab.state.sample.k
             xy = center(sample_btn)
             out["sample"] = [
-                time_until_text(
+                time_answer(
                     page,
                     lambda: page.mouse.click(*xy),
                     f"drawn: {k} samples (run {i + 1})",
@@ -215,10 +227,13 @@ def main(
             floor_again = bench_floor(browser, reps)  # the machine's load may have changed
         finally:
             browser.close()
-    fl = median(floor + floor_again)
+    runs = {"floor": floor + floor_again, **wb}
+    painted = {name: [a.painted_ms for a in xs] for name, xs in runs.items()}
+    polled = {name: [a.polled_ms for a in xs] for name, xs in runs.items()}
+    fl = median(painted["floor"])
     res: dict[str, Any] = {"floor_ms_median": fl}
-    for name, xs in wb.items():
-        res[f"{name}_ms_median"] = median(xs)
+    for name in wb:
+        res[f"{name}_ms_median"] = median(painted[name])
     goals = {
         "add_box_ms_median": 2.0 * fl,
         "edit_box_ms_median": 2.0 * fl,
@@ -226,19 +241,23 @@ def main(
     }
     res["goals_ms"] = {k: v for k, v in goals.items() if k in res}
     res["goals_met"] = {k: bool(res[k] <= v) for k, v in goals.items() if k in res}
-    res["samples_ms"] = {"floor": floor + floor_again, **wb}
+    res["polled_medians_ms"] = {name: median(xs) for name, xs in polled.items()}
+    res["samples_ms"] = painted
+    res["polled_samples_ms"] = polled
     res["reps"] = reps
     res["scene"] = {"face_ratio": face_ratio, "shadows": shadows, "material": material}
     if out is not None:
         write_json_with_provenance(out, res, browser=str(CHROMIUM))
     if json:
-        print(json_lib.dumps({k: v for k, v in res.items() if k != "samples_ms"}))
+        print(json_lib.dumps({k: v for k, v in res.items() if not k.endswith("samples_ms")}))
     else:
         for k, v in res.items():
             if k.endswith("_ms_median"):
                 goal = res["goals_ms"].get(k)
                 note = "" if goal is None else f"  (goal <= {goal:.0f} ms)"
                 print(f"{k:22s} {v:8.1f} ms{note}")
+        polled_ms = {k: round(v) for k, v in res["polled_medians_ms"].items()}
+        print("polled (a poll every 16 ms saw it):", polled_ms)
 
 
 if __name__ == "__main__":

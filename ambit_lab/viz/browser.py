@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -69,33 +70,101 @@ def center(locator: Any) -> tuple[float, float]:
     return box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"]
 
 
-def time_until_text(
-    page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0
-) -> float:
-    """Wall time [ms] from ``act()`` until the page's text contains ``text``, from a settled
-    page (checked every :data:`POLL_MS` on the page's main thread, which a slow WebGL frame
-    blocks: it counts).
+#: Armed before the action: records (page clock, ms) when the action starts, when the page
+#: receives its first input event (pointerdown, keydown or input: the user's click or keystroke
+#: reaching the page), when the page's text first holds the wanted text (a MutationObserver),
+#: and when the frame that shows it has been rendered (the first animation frame after that,
+#: then a task queued from it: it runs once that frame's style, layout and paint are done).
+ARM_JS = """(text) => {
+  const w = window.__ambitWait = {act: performance.now(), input: null, dom: null, painted: null};
+  const input = ev => { if (w.input === null) w.input = ev.timeStamp; };
+  for (const t of ["pointerdown", "keydown", "input"]) document.addEventListener(t, input, true);
+  const seen = () => {
+    w.dom = performance.now();
+    requestAnimationFrame(() => {
+      const ch = new MessageChannel();
+      ch.port1.onmessage = () => { w.painted = performance.now(); };
+      ch.port2.postMessage(0);
+    });
+  };
+  if (document.body.innerText.includes(text)) return seen();
+  const obs = new MutationObserver(() => {
+    if (document.body.innerText.includes(text)) { obs.disconnect(); seen(); }
+  });
+  obs.observe(document.body, {subtree: true, childList: true, characterData: true});
+}"""
+
+
+@dataclass(frozen=True)
+class Answer:
+    """How long a page took to answer an action [ms].
+
+    Attributes:
+        painted_ms: from the page's first input event of the action (the click or keystroke as
+            the page receives it) until the frame showing the text was rendered (page clock):
+            what the user sees. Without an input event, from the action's start.
+        polled_ms: from the action's start until a poll every :data:`POLL_MS` saw the text
+            (wall clock): it adds Playwright's own steps before the input (resolving and
+            focusing a field for ``fill``: 40-55 ms on the workbench) and whatever the page's
+            main thread did after that frame before the poll ran (the scene's redraw that
+            follows an answer, say).
+        input_ms: from the action's start until the page's first input event (page clock).
+    """
+
+    painted_ms: float
+    polled_ms: float
+    input_ms: float
+
+
+def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> Answer:
+    """Time ``act()`` until the page shows ``text``, from a settled page.
 
     Raises:
         RuntimeError: the text did not show within ``timeout_s``; the message quotes the page.
     """
     settle(page)
+    page.evaluate(ARM_JS, text)
     t0 = time.perf_counter()
     act()
     try:
         page.wait_for_function(wait_for_text_js(text), polling=POLL_MS, timeout=1e3 * timeout_s)
+        polled = 1e3 * (time.perf_counter() - t0)
+        page.wait_for_function(
+            "() => window.__ambitWait.painted !== null", polling=POLL_MS, timeout=1e3 * timeout_s
+        )
     except Exception as err:
         shown = page.inner_text("body")[-600:]
         raise RuntimeError(f"the page never showed {text!r}; it shows: ...{shown}") from err
-    return 1e3 * (time.perf_counter() - t0)
+    w = page.evaluate("() => window.__ambitWait")
+    start = w["act"] if w["input"] is None else max(w["act"], w["input"])
+    return Answer(
+        painted_ms=float(w["painted"] - start),
+        polled_ms=polled,
+        input_ms=float(start - w["act"]),
+    )
+
+
+def time_until_text(
+    page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0
+) -> float:
+    """Wall time [ms] from ``act()`` until a poll sees ``text`` on the page (see
+    :class:`Answer`'s ``polled_ms``), from a settled page.
+
+    Raises:
+        RuntimeError: the text did not show within ``timeout_s``; the message quotes the page.
+    """
+    return time_answer(page, act, text, timeout_s).polled_ms
 
 
 __all__ = [
+    "ARM_JS",
     "CHROMIUM",
     "CHROMIUM_ARGS",
     "POLL_MS",
+    "Answer",
     "center",
     "settle",
+    "time_answer",
     "time_until_text",
     "wait_for_text_js",
 ]

@@ -185,14 +185,30 @@ class FanView:
         self.show_curves(fan.p_world_pelvis)
 
     def show_curves(self, p_world_pelvis: np.ndarray) -> None:
-        """Replace the drawn curves by K pelvis curves (K, N, 3) [m] (geometry sent once)."""
-        self.clear()
-        self._p = np.asarray(p_world_pelvis, dtype=float)
+        """Replace the drawn curves by K pelvis curves (K, N, 3) [m] (geometry sent once).
+
+        Curves already drawn keep their scene nodes and receive the new geometry: removing and
+        adding 16 sampled tubes per draw made headless Chromium's next frame take 300 ms.
+        """
+        p_world_pelvis = np.asarray(p_world_pelvis, dtype=float)
+        k_new = len(p_world_pelvis)
+        if self.violations is not None:
+            self.violations.remove()
+            self.violations = None
+        self._violating = np.zeros((0, 0), dtype=bool)
+        for tube in self.tubes[k_new:]:
+            tube.remove()
+        del self.tubes[k_new:]
+        self._p = p_world_pelvis
         scene = self.api.scene
         with self.api.atomic():
-            for k in range(len(p_world_pelvis)):
+            for k in range(k_new):
                 p = p_world_pelvis[k]
                 v, f = tube_mesh(p[simplify_polyline(p, CURVE_TOL_M)], self.radius_m, self.sides)
+                if k < len(self.tubes):
+                    self.tubes[k].vertices = v.astype(np.float32)
+                    self.tubes[k].faces = f.astype(np.uint32)
+                    continue
                 tube = scene.add_mesh_simple(
                     f"{self.prefix}/curves/{k:02d}",
                     v,
@@ -205,8 +221,8 @@ class FanView:
                 )
                 tube.on_click(self._clicked(k))
                 self.tubes.append(tube)
-        self._rgb = np.zeros((len(p_world_pelvis), 3), dtype=np.uint8)
-        self._opacity = np.full(len(p_world_pelvis), -1.0)
+        self._rgb = np.zeros((k_new, 3), dtype=np.uint8)
+        self._opacity = np.full(k_new, -1.0)
 
     def restyle(
         self, rgb: np.ndarray, opacity: np.ndarray, violating: np.ndarray | None = None

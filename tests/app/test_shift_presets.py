@@ -41,6 +41,7 @@ def test_geometric_presets_leave_the_library_survivors(
         s.gui.clear_btn.value = True
         _apply(s, f"E3: {SHIFT_LABELS[key]}")
         assert s.state.constraints.to_dict() == cs.to_dict()
+        assert s.wait_idle()  # the fields follow the answer, with the scene
         assert set(s.gui.editors) == set(s.state.labels) and len(s.state.labels) == len(cs)
         assert s.state.counts.surviving == survivors(s.fan, s.state.tolerance, cs)
         assert s.state.sample.n_feasible == int(cs.filter(strategies).sum())

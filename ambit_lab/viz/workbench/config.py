@@ -29,6 +29,9 @@ class WorkbenchCfg:
             (each move re-sends a figure: in headless Chromium the coordinate plot's
             ``Plotly.react`` takes 90-150 ms, and a cursor at 4 Hz cut the playback's frame
             rate from about 4.5 to 3 frames/s); exact on pause and seek.
+        select_after_draw_s: after "Sample", the selector's verification starts this long
+            after the curves were sent [s]: started at once, its MuJoCo rollouts took the GIL
+            and the second core while the curves were sent (200 ms instead of 10) and drawn.
     """
 
     face_ratio: float = LOD_SCENE
@@ -38,6 +41,7 @@ class WorkbenchCfg:
     ckpt: Path = DEFAULT_CKPT
     k: int = 16
     cursor_period_s: float = 0.5
+    select_after_draw_s: float = 0.25
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]

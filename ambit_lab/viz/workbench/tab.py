@@ -343,13 +343,22 @@ class Tab:
         st.with_constraints(cs, labels)
         st.notes.pop("constraints", None)
         self._refilter()
-        self.gui.show_constraints(st)  # fields (a dragged box's centre), counts
+        self.gui.show_counts(st)
         self.gui.show_samples(st)
-        self.api.flush()  # the answer leaves before the scene work
+        self.api.flush()  # the answer ("survive: N") leaves alone, before fields and scene
+        # the constraints' fields follow with the scene: mounting a new box's four fields took
+        # the browser 45-70 ms of script, which delayed the count's paint when sent with it
+        self.scene.painter.submit("editors", self._show_editors)
         self.scene.show_constraints(list(zip(labels, cs, strict=True)), self.data.q_home[:3])
         self._style_fan()
         if st.sample.result is not None:
             self.jobs.submit("select", self._reselect)
+
+    def _show_editors(self) -> None:
+        """The constraints' fields, as the state has them (on the painter thread)."""
+        with self.lock:
+            if not self.closed:
+                self.gui.show_constraints(self.state)
 
     def _refilter(self) -> None:
         """Mask, counts and violating samples of the fan, and the samples' filter, under the
@@ -449,9 +458,15 @@ class Tab:
                     sp.drawn_run = result.run
                     if sp.result is not None and sp.result.run == result.run:
                         self.gui.show_samples(st)
-                        self.coords.refresh(st)  # the plot after the curves and "drawn"
+                # the coordinate plot follows the selection (_reselect): its Plotly.react takes the
+                # browser 100-300 ms of script, which kept "drawn" from being painted when the
+                # figure was sent 150 ms after the curves
 
             self.scene.show_samples(result.p_world_pelvis, style, after=drawn)
+        # verification (MuJoCo rollouts) waits until the curves are sent and the browser has had
+        # a moment to draw them (see WorkbenchCfg.select_after_draw_s)
+        if self.scene.painter.wait_idle(5.0):
+            time.sleep(self.cfg.select_after_draw_s)
         self._reselect()
 
     def _reselect(self) -> None:
