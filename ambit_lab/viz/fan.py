@@ -43,9 +43,10 @@ def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 6) -> tuple[np.n
         Vertices (M * sides, 3) float32 and faces (F, 3) int32.
     """
     p = np.asarray(points, dtype=float)
+    pts = p.tolist()  # plain floats: math.dist is ~20x faster than np.linalg.norm per point
     keep = [0]
-    for i in range(1, len(p)):
-        if np.linalg.norm(p[i] - p[keep[-1]]) > 5e-4:
+    for i in range(1, len(pts)):
+        if math.dist(pts[i], pts[keep[-1]]) > 5e-4:
             keep.append(i)
     p = p[keep]
     if len(p) == 1:  # a curve that does not move: a short stub

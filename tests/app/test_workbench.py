@@ -155,7 +155,7 @@ def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
     """Moving the keep-out box back and forth across a 41-candidate fan (each edit strikes out
     or restores many curves) refilters, answers in the GUI and has sent the redrawn fan (the
     painter's batch, which waits 60 ms for the GUI's answer to go first) in a median of under
-    50 ms past that wait."""
+    80 ms past that wait."""
     s = open_tab()
     s.load_episode(0)
     assert len(s.fan) == 41
@@ -181,7 +181,8 @@ def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
     )
     assert len(counts) == 2  # the edits did change the fan
     # the painter's own work, past its fixed wait for the GUI's answer (60 ms): 35-55 ms here
-    assert median_ms - 1e3 * s.cfg.scene_delay_s < 50.0
+    # alone, 55 ms in a full CI run (the redraw took 200 ms and more before the painter)
+    assert median_ms - 1e3 * s.cfg.scene_delay_s < 80.0
     assert math.isfinite(s.state.last_refilter_s)
 
 

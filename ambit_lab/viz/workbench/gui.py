@@ -283,9 +283,12 @@ class TabGui:
             self._quiet_depth -= 1
 
     def user(self, action: Callable[[], object]) -> None:
-        """Run a user action, unless the event is the echo of showing the state."""
-        if self._quiet_depth == 0:
-            action()
+        """Run a user action, unless the event is the echo of showing the state (checked under
+        the tab's lock: the painter thread shows new constraints' fields quietly, and a user's
+        edit on another thread must wait for it, not be taken for an echo)."""
+        with self.tab.lock:
+            if self._quiet_depth == 0:
+                action()
 
     def _on(self, handle: Any, action: Callable[[], object]) -> None:
         if hasattr(handle, "on_click"):

@@ -343,12 +343,16 @@ class Tab:
         st.with_constraints(cs, labels)
         st.notes.pop("constraints", None)
         self._refilter()
-        self.gui.show_counts(st)
+        new_fields = not set(st.labels) <= set(self.gui.editors)
+        if new_fields:  # a constraint was added: its fields follow the answer, with the scene
+            # (mounting a new box's folder and four fields took the browser 45-70 ms of script,
+            # which delayed the count's paint when sent with it)
+            self.gui.show_counts(st)
+            self.scene.painter.submit("editors", self._show_editors)
+        else:
+            self.gui.show_constraints(st)  # values of the fields (a dragged box's centre), counts
         self.gui.show_samples(st)
-        self.api.flush()  # the answer ("survive: N") leaves alone, before fields and scene
-        # the constraints' fields follow with the scene: mounting a new box's four fields took
-        # the browser 45-70 ms of script, which delayed the count's paint when sent with it
-        self.scene.painter.submit("editors", self._show_editors)
+        self.api.flush()  # the answer ("survive: N") leaves before the scene work
         self.scene.show_constraints(list(zip(labels, cs, strict=True)), self.data.q_home[:3])
         self._style_fan()
         if st.sample.result is not None:
