@@ -13,7 +13,6 @@ import math
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import viser
 
 from ambit_lab.planner import (
@@ -39,18 +38,6 @@ NO_CANDIDATE = "(none)"
 def _set(handle: Any, value: Any) -> None:
     """Assign a widget's value (mypy sees the property as read-only)."""
     handle.value = value
-
-
-def _update(handle: Any, value: Any) -> None:
-    """Assign a field's value only when it differs (a typed edit's own field already holds it:
-    re-sending three Vector3 values with each answer cost the browser about 20 ms)."""
-    current = handle.value
-    try:
-        same = np.array_equal(np.asarray(current, dtype=float), np.asarray(value, dtype=float))
-    except (TypeError, ValueError):
-        same = current == value
-    if not same:
-        handle.value = value
 
 
 def _text(md: viser.GuiMarkdownHandle, content: str) -> None:
@@ -116,9 +103,9 @@ class BoxFields(ConstraintFields):
 
     def write(self, c: Constraint) -> None:
         assert isinstance(c, PelvisKeepOutBox)
-        _update(self.center, c.center_m)
-        _update(self.size, c.size_m)
-        _update(self.yaw, c.yaw_deg)
+        _set(self.center, c.center_m)
+        _set(self.size, c.size_m)
+        _set(self.yaw, c.yaw_deg)
 
 
 class TorsoFields(ConstraintFields):
@@ -136,7 +123,7 @@ class TorsoFields(ConstraintFields):
 
     def write(self, c: Constraint) -> None:
         assert isinstance(c, TorsoObstacle)
-        _update(self.z, c.z_max_m)
+        _set(self.z, c.z_max_m)
 
 
 class WaistFields(ConstraintFields):
@@ -160,8 +147,8 @@ class WaistFields(ConstraintFields):
 
     def write(self, c: Constraint) -> None:
         assert isinstance(c, WaistRange)
-        _update(self.lo, _deg(c.lo_rad))
-        _update(self.hi, _deg(c.hi_rad))
+        _set(self.lo, _deg(c.lo_rad))
+        _set(self.hi, _deg(c.hi_rad))
 
 
 class LeanFields(ConstraintFields):
@@ -182,8 +169,8 @@ class LeanFields(ConstraintFields):
 
     def write(self, c: Constraint) -> None:
         assert isinstance(c, ForbiddenLean)
-        _update(self.max_deg, c.max_deg)
-        _update(self.direction, c.direction_xy)
+        _set(self.max_deg, c.max_deg)
+        _set(self.direction, c.direction_xy)
 
 
 def _deg(rad: tuple[float, ...]) -> tuple[float, ...]:
