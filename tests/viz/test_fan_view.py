@@ -1,0 +1,49 @@
+"""The drawn fan's scene nodes on a real viser server: a new draw reuses the tubes it can."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import viser
+
+from ambit_lab.viz.fan import CURVE_TOL_M, FanView, tube_mesh
+from ambit_lab.viz.lines import simplify_polyline
+
+
+@pytest.fixture
+def server() -> Iterator[viser.ViserServer]:
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+def _curves(k: int, seed: int) -> np.ndarray:
+    """K smooth random curves (K, 60, 3) [m]."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, 60)[None, :, None]
+    a, b = rng.normal(size=(k, 1, 3)), rng.normal(size=(k, 1, 3))
+    return 0.1 * (a * t + b * np.sin(3.0 * t))
+
+
+def test_a_new_draw_keeps_the_tubes_and_sends_the_new_geometry(server: viser.ViserServer) -> None:
+    """Drawing 4 curves over 4 keeps the 4 nodes with the new curves' geometry; 2 over 4 removes
+    the surplus; 3 over 2 adds one."""
+    view = FanView(server, prefix="/samples", radius_m=0.002, sides=4)
+    view.show_curves(_curves(4, 0))
+    first = list(view.tubes)
+    v_first = first[2].vertices.copy()
+    p = _curves(4, 1)
+    view.show_curves(p)
+    assert view.tubes == first  # the same scene nodes
+    v, f = tube_mesh(p[2][simplify_polyline(p[2], CURVE_TOL_M)], 0.002, 4)
+    assert np.allclose(view.tubes[2].vertices, v) and np.array_equal(view.tubes[2].faces, f)
+    assert not np.allclose(view.tubes[2].vertices.mean(axis=0), v_first.mean(axis=0))
+    view.show_curves(_curves(2, 2))
+    assert view.tubes == first[:2]
+    assert set(server.scene._handle_from_node_name) >= {"/samples/curves/00", "/samples/curves/01"}
+    assert "/samples/curves/03" not in server.scene._handle_from_node_name
+    view.show_curves(_curves(3, 3))
+    assert view.tubes[:2] == first[:2] and len(view.tubes) == 3
+    assert "/samples/curves/02" in server.scene._handle_from_node_name
