@@ -1,6 +1,6 @@
 """Driving a real browser at the workbench: Debian's Chromium, headless, through Playwright
 (a dev dependency, imported by the callers). Shared by the browser tests and benchmarks: the
-browser's path and flags, and timing what the user sees (:func:`time_until_text`: from an
+browser's path and flags, and timing what the user sees (:func:`time_answer`: from an
 action until the page shows a text, starting from a page that is not rendering)."""
 
 from __future__ import annotations
@@ -72,21 +72,25 @@ def center(locator: Any) -> tuple[float, float]:
 
 #: Armed before the action: records (page clock, ms) when the action starts, when the page
 #: receives its first input event (pointerdown, keydown or input: the user's click or keystroke
-#: reaching the page), when the page's text first holds the wanted text (a MutationObserver),
-#: and when the frame that shows it has been rendered (the first animation frame after that,
-#: then a task queued from it: it runs once that frame's style, layout and paint are done).
+#: reaching the page; one capturing listener per type, installed on the first arm), and when the
+#: frame showing the wanted text has been rendered (a MutationObserver sees the text, then the
+#: first animation frame after that and a task queued from it: it runs once that frame's style,
+#: layout and paint are done).
 ARM_JS = """(text) => {
-  const w = window.__ambitWait = {act: performance.now(), input: null, dom: null, painted: null};
-  const input = ev => { if (w.input === null) w.input = ev.timeStamp; };
-  for (const t of ["pointerdown", "keydown", "input"]) document.addEventListener(t, input, true);
-  const seen = () => {
-    w.dom = performance.now();
-    requestAnimationFrame(() => {
-      const ch = new MessageChannel();
-      ch.port1.onmessage = () => { w.painted = performance.now(); };
-      ch.port2.postMessage(0);
-    });
-  };
+  const w = window.__ambitWait = {act: performance.now(), input: null, painted: null};
+  if (!window.__ambitInputs) {
+    window.__ambitInputs = true;
+    const input = ev => {
+      const cur = window.__ambitWait;
+      if (cur.input === null) cur.input = ev.timeStamp;
+    };
+    for (const t of ["pointerdown", "keydown", "input"]) document.addEventListener(t, input, true);
+  }
+  const seen = () => requestAnimationFrame(() => {
+    const ch = new MessageChannel();
+    ch.port1.onmessage = () => { w.painted = performance.now(); };
+    ch.port2.postMessage(0);
+  });
   if (document.body.innerText.includes(text)) return seen();
   const obs = new MutationObserver(() => {
     if (document.body.innerText.includes(text)) { obs.disconnect(); seen(); }
@@ -108,12 +112,10 @@ class Answer:
             focusing a field for ``fill``: 40-55 ms on the workbench) and whatever the page's
             main thread did after that frame before the poll ran (the scene's redraw that
             follows an answer, say).
-        input_ms: from the action's start until the page's first input event (page clock).
     """
 
     painted_ms: float
     polled_ms: float
-    input_ms: float
 
 
 def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> Answer:
@@ -137,23 +139,7 @@ def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float 
         raise RuntimeError(f"the page never showed {text!r}; it shows: ...{shown}") from err
     w = page.evaluate("() => window.__ambitWait")
     start = w["act"] if w["input"] is None else max(w["act"], w["input"])
-    return Answer(
-        painted_ms=float(w["painted"] - start),
-        polled_ms=polled,
-        input_ms=float(start - w["act"]),
-    )
-
-
-def time_until_text(
-    page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0
-) -> float:
-    """Wall time [ms] from ``act()`` until a poll sees ``text`` on the page (see
-    :class:`Answer`'s ``polled_ms``), from a settled page.
-
-    Raises:
-        RuntimeError: the text did not show within ``timeout_s``; the message quotes the page.
-    """
-    return time_answer(page, act, text, timeout_s).polled_ms
+    return Answer(painted_ms=float(w["painted"] - start), polled_ms=polled)
 
 
 __all__ = [
@@ -165,6 +151,5 @@ __all__ = [
     "center",
     "settle",
     "time_answer",
-    "time_until_text",
     "wait_for_text_js",
 ]

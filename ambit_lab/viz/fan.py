@@ -193,10 +193,7 @@ class FanView:
         """
         p_world_pelvis = np.asarray(p_world_pelvis, dtype=float)
         k_new = len(p_world_pelvis)
-        if self.violations is not None:
-            self.violations.remove()
-            self.violations = None
-        self._violating = np.zeros((0, 0), dtype=bool)
+        self._clear_violations()
         for tube in self.tubes[k_new:]:
             tube.remove()
         del self.tubes[k_new:]
@@ -207,7 +204,7 @@ class FanView:
                 p = p_world_pelvis[k]
                 v, f = tube_mesh(p[simplify_polyline(p, CURVE_TOL_M)], self.radius_m, self.sides)
                 if k < len(self.tubes):
-                    self.tubes[k].vertices = v.astype(np.float32)
+                    self.tubes[k].vertices = v  # (float32, as tube_mesh returns them)
                     self.tubes[k].faces = f.astype(np.uint32)
                     continue
                 tube = scene.add_mesh_simple(
@@ -266,6 +263,10 @@ class FanView:
         for tube in self.tubes:
             tube.remove()
         self.tubes = []
+        self._clear_violations()
+
+    def _clear_violations(self) -> None:
+        """Remove the red violation stretches (the next restyle draws them anew)."""
         if self.violations is not None:
             self.violations.remove()
             self.violations = None
