@@ -27,22 +27,30 @@ Run: ``nice .venv/bin/python benchmarks/bench_app_load.py [--json] [--write] [--
 from __future__ import annotations
 
 import json as json_lib
+import multiprocessing as mp
 import os
 import sys
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import tyro
-from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits
+import wire_users
+from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
 
+from ambit_lab.planner import ConstraintSet
+from ambit_lab.planner.fan import default_keep_out_box
 from ambit_lab.provenance import RESULTS, write_json_with_provenance
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text_js
 from ambit_lab.viz.workbench import survivors
 
-OUT = RESULTS / "app" / "bench_load.json"
+OUT = {
+    "browser": RESULTS / "app" / "bench_load.json",
+    "wire": RESULTS / "app" / "bench_load_wire.json",
+}
 EDITOR_EPISODES = (18, 7, 11, 16, 19)  # one demo episode per editing tab (fans valid at mild)
 EDITS = ("add_box", "edit_box")
 #: Under load a page may take long to answer: waits give up after this long [s] (an answer that
@@ -222,14 +230,13 @@ def _edit_rounds(page: Any, tab: Any, rounds: int, reps: int) -> dict[str, list[
     return out
 
 
-def _leaks(pages: list[Any], tabs: list[Any], b: Browsers) -> dict[str, Any]:
-    """Each tab's count is the library's for its own constraints (state and page); tabs differ
-    where their edits do."""
+def _leaks(tabs: list[Any], texts: list[str]) -> dict[str, Any]:
+    """Each tab's count is the library's for its own constraints (its state and the text its
+    user sees, ``texts``); tabs differ where their edits do."""
     own = []
-    for i, tab in enumerate(tabs):
+    for tab, text in zip(tabs, texts, strict=True):
         st = tab.state
         n = survivors(tab.fan, st.tolerance, st.constraints)
-        text = b.call(i, lambda _, p=pages[i]: p.inner_text("body"))  # type: ignore[misc]
         own.append(st.counts.surviving == n and f"survive: {n}" in text)
     keys = [
         (t.state.episode_index, json_lib.dumps(t.state.constraints.to_dict())) for t in tabs[:-1]
@@ -243,22 +250,106 @@ def _leaks(pages: list[Any], tabs: list[Any], b: Browsers) -> dict[str, Any]:
     }
 
 
-def main(
-    json: bool = False,
-    write: bool = False,
-    reps: int = 4,
-    rounds: int = 3,
-    viewport: str = f"{VIEWPORT['width']}x{VIEWPORT['height']}",
-    face_ratio: float | None = None,
-    out: Path = OUT,
-) -> None:
-    """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
-    the medians, ratios and the leak check (``--write``: also to ``out``, with provenance)."""
-    vp = _viewport(viewport)
+@dataclass
+class Run:
+    """What one mode's run measured (times [ms], CPU in cores, the leak check)."""
+
+    single: dict[str, list[float]]
+    loaded: list[dict[str, list[float]]]
+    loops: list[float]
+    cpu_single: dict[str, Any]
+    cpu_load: dict[str, Any]
+    load_s: float
+    leaks: dict[str, Any]
+    extra: dict[str, Any]
+
+
+def _user(ctx: Any, wb: Any) -> tuple[Any, Any, Any]:
+    """Start one wire user's process; (process, its pipe end, its tab) once it is connected."""
+    before = set(wb.sessions)
+    conn, child = ctx.Pipe()
+    proc = ctx.Process(
+        target=wire_users.user, args=(wb.server.get_port(), child, TIMEOUT_S), daemon=True
+    )
+    proc.start()
+    if not conn.poll(120.0):
+        raise TimeoutError("a wire user did not connect in 120 s")
+    if (msg := conn.recv()) != "connected":
+        raise RuntimeError(f"a wire user failed to connect: {msg}")
+    deadline = time.monotonic() + 60.0
+    while not (new := set(wb.sessions) - before):
+        if time.monotonic() > deadline:
+            raise TimeoutError("no session for a connected wire user")
+        time.sleep(0.02)
+    return proc, conn, wb.sessions[new.pop()]
+
+
+def _edit_plan(tab: Any, episode: int, rounds: int, reps: int) -> dict[str, Any]:
+    """Show demo episode ``episode`` in ``tab``; the plan of its user, with the counts the
+    library gives for the default box and its two x sizes."""
+    tab.load_episode(episode)
+    fan, tol = tab.fan, tab.state.tolerance
+    box = default_keep_out_box(fan, tol)
+    n = survivors(fan, tol, ConstraintSet((box,)))
+    return {
+        "kind": "edit",
+        "episode": f"main-s0-{episode:06d}",
+        "add_text": f"constraints (1): survive: {n} valid",
+        "sizes": [(x, f"constraints (1): survive: {k} valid") for x, k in two_sizes(fan, tol, box)],
+        "rounds": rounds,
+        "reps": reps,
+    }
+
+
+def _result(conn: Any) -> dict[str, Any]:
+    res = conn.recv()
+    if isinstance(res, Exception):
+        raise res
+    return res
+
+
+def run_wire(reps: int, rounds: int, face_ratio: float | None) -> Run:
+    """The load check with six wire users (:mod:`wire_users`, one process each): the server's
+    answers as six users' tabs receive them, without six renderers on this machine's cores."""
+    ctx = mp.get_context("spawn")
+    with serve_workbench(face_ratio=face_ratio) as wb:
+        proc, conn, tab = _user(ctx, wb)
+        _log("user 1 connected; single-tab edits")
+        cpu0, t0 = cpu_snapshot(), time.perf_counter()
+        conn.send(_edit_plan(tab, EDITOR_EPISODES[0], rounds, reps))
+        single = _result(conn)
+        cpu_single = cpu_used(cpu0, cpu_snapshot(), time.perf_counter() - t0)
+        proc.join(30.0)
+        _log(f"single tab: {single}")
+        users = [_user(ctx, wb) for _ in range(6)]
+        _log("six users connected")
+        editors = zip(users[:5], EDITOR_EPISODES, strict=True)
+        plans = [_edit_plan(t, ep, rounds, reps) for (_, _, t), ep in editors]
+        _, loop_conn, loop_tab = users[5]
+        loop_conn.send({"kind": "closed_loop", "first_run": loop_tab.state.closed_loop.runs + 1})
+        while not loop_tab.state.job.running:  # the first closed loop has started
+            time.sleep(0.01)
+        _log("closed loop running; five users editing")
+        cpu0, t0 = cpu_snapshot(), time.perf_counter()
+        for (_, c, _), plan in zip(users[:5], plans, strict=True):
+            c.send(plan)
+        loaded = [_result(c) for _, c, _ in users[:5]]
+        load_s = time.perf_counter() - t0
+        cpu_load = cpu_used(cpu0, cpu_snapshot(), load_s)
+        loop_conn.send("stop")
+        looped = _result(loop_conn)
+        loops = [ms / 1e3 for ms in looped["closed_loop"]]
+        leaks = _leaks([t for _, _, t in users], [u.pop("text") for u in [*loaded, looped]])
+        for p, _, _ in users:
+            p.join(30.0)
+    return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, {})
+
+
+def run_browser(reps: int, rounds: int, vp: dict[str, int], face_ratio: float | None) -> Run:
+    """The load check with six headless Chromium pages (each its own browser)."""
     b = Browsers()
     stop = threading.Event()  # ends the closed-loop runner
     reniced = [0]
-    t_start = time.perf_counter()
     with serve_workbench(face_ratio=face_ratio) as wb:
         try:
             pages: list[Any] = []
@@ -312,10 +403,44 @@ def main(
                 cpu_load = cpu_used(cpu0, cpu_snapshot(), load_s)
                 stop.set()
                 loops = runner()
-            leaks = _leaks(pages, tabs, b)
+            texts = [b.call(i, lambda _, p=p: p.inner_text("body")) for i, p in enumerate(pages)]  # type: ignore[misc]
+            leaks = _leaks(tabs, texts)
         finally:
             stop.set()
             b.close()
+    return Run(
+        single,
+        loaded,
+        loops,
+        cpu_single,
+        cpu_load,
+        load_s,
+        leaks,
+        {"threads_reniced_during_load": reniced[0]},
+    )
+
+
+def main(
+    mode: Literal["wire", "browser"] = "wire",
+    json: bool = False,
+    write: bool = False,
+    reps: int = 4,
+    rounds: int = 3,
+    viewport: str = f"{VIEWPORT['width']}x{VIEWPORT['height']}",
+    face_ratio: float | None = None,
+    out: Path | None = None,
+) -> None:
+    """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
+    the medians, ratios and the leak check (``--write``: also to ``out``, default
+    ``OUT[mode]``, with provenance)."""
+    vp = _viewport(viewport)
+    t_start = time.perf_counter()
+    if mode == "wire":
+        r = run_wire(reps, rounds, face_ratio)
+    else:
+        r = run_browser(reps, rounds, vp, face_ratio)
+    single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
+    cpu_single, cpu_load, load_s = r.cpu_single, r.cpu_load, r.load_s
     single_med = {e: median(single[e]) for e in EDITS}
     per_tab = []
     all_ratios = []
@@ -348,11 +473,13 @@ def main(
         "no_leaks": leaks["counts_are_own"]
         and leaks["editor_states_distinct"]
         and leaks["closed_loop_tab_constraints"] == 0,
-        "threads_reniced_during_load": reniced[0],
+        **r.extra,
         "config": {
+            "mode": mode,
             "reps": reps,
             "rounds": rounds,
-            "viewport": vp,
+            "viewport": vp if mode == "browser" else None,
+            "think_s": wire_users.THINK_S if mode == "wire" else None,
             "face_ratio": face_ratio,
             "cpus": os.cpu_count(),
             "loadavg_at_end": os.getloadavg(),
@@ -361,7 +488,11 @@ def main(
         "samples_ms": {"single": single, "loaded": loaded},
     }
     if write:
-        write_json_with_provenance(out, res_out, browser=str(CHROMIUM))
+        dest = out or OUT[mode]
+        if mode == "browser":
+            write_json_with_provenance(dest, res_out, browser=str(CHROMIUM))
+        else:
+            write_json_with_provenance(dest, res_out)
     if json:
         print(json_lib.dumps({k: v for k, v in res_out.items() if k != "samples_ms"}, indent=1))
         return

@@ -51,23 +51,34 @@ def tube_mesh(points: np.ndarray, radius_m: float, sides: int = 6) -> tuple[np.n
     p = p[keep]
     if len(p) == 1:  # a curve that does not move: a short stub
         p = np.stack([p[0], p[0] + np.array([0.0, 0.0, 1e-3])])
-    tangent = np.gradient(p, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True) + 1e-12
-    ref = np.where(np.abs(tangent[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
-    n1 = np.cross(tangent, ref)
+    verts = _rings(p, np.gradient(p, axis=0), radius_m, sides)
+    ring0 = np.arange(len(p) - 1) * sides  # (M-1,) first vertex of each ring but the last
+    faces = _ring_faces(ring0, ring0 + sides, sides)
+    return verts.astype(np.float32), faces.astype(np.int32)
+
+
+def _rings(centres: np.ndarray, tangent: np.ndarray, radius_m: float, sides: int) -> np.ndarray:
+    """Rings of ``sides`` vertices (M * sides, 3) [m] about points (M, 3), each normal to its
+    tangent (M, 3) (a zero tangent: normal to x)."""
+    norm = np.linalg.norm(tangent, axis=1, keepdims=True)
+    t = np.where(norm > 1e-12, tangent / np.maximum(norm, 1e-12), [[1.0, 0.0, 0.0]])
+    ref = np.where(np.abs(t[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    n1 = np.cross(t, ref)
     n1 /= np.linalg.norm(n1, axis=1, keepdims=True)
-    n2 = np.cross(tangent, n1)
+    n2 = np.cross(t, n1)
     a = 2.0 * math.pi * np.arange(sides) / sides
     ring = np.cos(a)[None, :, None] * n1[:, None] + np.sin(a)[None, :, None] * n2[:, None]
-    verts = (p[:, None, :] + radius_m * ring).reshape(-1, 3)
-    ring0 = np.arange(len(p) - 1)[:, None] * sides  # (M-1, 1) first vertex of each ring
+    return (centres[:, None, :] + radius_m * ring).reshape(-1, 3)
+
+
+def _ring_faces(r0: np.ndarray, r1: np.ndarray, sides: int) -> np.ndarray:
+    """Triangles (2 * sides * M, 3) joining ring pairs whose first vertices are r0, r1 (M,)."""
     j = np.arange(sides)[None, :]
-    a0, a1 = ring0 + j, ring0 + (j + 1) % sides
-    b0, b1 = a0 + sides, a1 + sides
-    faces = np.concatenate(
+    a0, a1 = r0[:, None] + j, r0[:, None] + (j + 1) % sides
+    b0, b1 = r1[:, None] + j, r1[:, None] + (j + 1) % sides
+    return np.concatenate(
         [np.stack([a0, a1, b1], -1).reshape(-1, 3), np.stack([a0, b1, b0], -1).reshape(-1, 3)]
     )
-    return verts.astype(np.float32), faces.astype(np.int32)
 
 
 def violation_mesh(
@@ -76,24 +87,26 @@ def violation_mesh(
     """One mesh of tubes along the stretches of K curves (K, N, 3) [m] where a sample violates
     (``violating``: (K, N)), each stretch from the sample before the first violating one to the
     sample after the last; None when nothing violates. (A mesh, not line segments: in software
-    WebGL a few hundred fat-line segments cost tens of ms per frame, a mesh next to nothing.)"""
+    WebGL a few hundred fat-line segments cost tens of ms per frame, a mesh next to nothing.)
+
+    Built for all curves at once: a ring of ``sides`` vertices at every sample a violating
+    segment touches (oriented by the curve's tangent there), two triangles per side between the
+    two rings of each violating segment. Vertices (V, 3) float32, faces (F, 3) int32, exact at
+    the samples (no simplification: about 2 ms for 41 curves of 83 samples, against 40-80 ms
+    for a simplified tube per stretch)."""
+    p = np.asarray(p_world, dtype=float)
     seg = violating[:, 1:] | violating[:, :-1]  # (K, N-1) segment n joins samples n, n+1
-    verts: list[np.ndarray] = []
-    faces: list[np.ndarray] = []
-    offset = 0
-    for k in np.flatnonzero(seg.any(axis=1)):
-        on = np.concatenate([[False], seg[k], [False]]).astype(np.int8)
-        starts = np.flatnonzero(np.diff(on) == 1)
-        ends = np.flatnonzero(np.diff(on) == -1)  # run of segments [start, end)
-        for a, b in zip(starts, ends, strict=True):
-            run = p_world[k, a : b + 1]
-            v, f = tube_mesh(run[simplify_polyline(run, CURVE_TOL_M)], radius_m, sides)
-            verts.append(v)
-            faces.append(f + offset)
-            offset += len(v)
-    if not verts:
+    if not seg.any():
         return None
-    return np.concatenate(verts), np.concatenate(faces)
+    used = np.zeros(violating.shape, dtype=bool)  # (K, N) samples that carry a ring
+    used[:, :-1] |= seg
+    used[:, 1:] |= seg
+    k, n = np.nonzero(used)
+    verts = _rings(p[k, n], np.gradient(p, axis=1)[k, n], radius_m, sides)  # (U * sides, 3)
+    index = np.cumsum(used.ravel()).reshape(used.shape) - 1  # (K, N) ring number of a sample
+    ks, ns = np.nonzero(seg)
+    faces = _ring_faces(index[ks, ns] * sides, index[ks, ns + 1] * sides, sides)
+    return verts.astype(np.float32), faces.astype(np.int32)
 
 
 def fan_styles(

@@ -23,9 +23,11 @@ def workbench(r1: Robot) -> Iterator[Any]:
     """The workbench on a real server (127.0.0.1, a free port), with the shipped data."""
     app = load_workbench_module()
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    wb = app.setup(server, r1, DEMO)
     try:
-        yield app.setup(server, r1, DEMO)
+        yield wb
     finally:
+        wb.close()
         server.stop()
 
 

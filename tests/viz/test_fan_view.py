@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import viser
 
-from ambit_lab.viz.fan import CURVE_TOL_M, FanView, tube_mesh
+from ambit_lab.viz.fan import CURVE_TOL_M, FanView, tube_mesh, violation_mesh
 from ambit_lab.viz.lines import simplify_polyline
 
 
@@ -47,3 +47,25 @@ def test_a_new_draw_keeps_the_tubes_and_sends_the_new_geometry(server: viser.Vis
     view.show_curves(_curves(3, 3))
     assert view.tubes[:2] == first[:2] and len(view.tubes) == 3
     assert "/samples/curves/02" in server.scene._handle_from_node_name
+
+
+def test_violation_mesh_rings_the_violating_stretches_exactly() -> None:
+    p = _curves(3, seed=2)  # (3, 60, 3)
+    viol = np.zeros(p.shape[:2], dtype=bool)
+    viol[0, 10:14] = True  # one stretch: segments 9..13 (the sample before, the one after)
+    viol[2, [30, 50]] = True  # two isolated samples: two segments each
+    sides, r = 5, 0.004
+    v, f = violation_mesh(p, viol, r, sides)
+    seg = viol[:, 1:] | viol[:, :-1]
+    assert seg.sum() == 5 + 2 + 2
+    assert len(f) == 2 * sides * seg.sum()
+    centres = v.reshape(-1, sides, 3).mean(axis=1)  # one ring per touched sample, in order
+    touched = np.concatenate([p[0, 9:15], p[2, 29:32], p[2, 49:52]])
+    np.testing.assert_allclose(centres, touched, atol=1e-6)
+    radii = np.linalg.norm(v.reshape(-1, sides, 3) - centres[:, None], axis=2)
+    np.testing.assert_allclose(radii, r, rtol=1e-4)
+    assert f.min() == 0 and f.max() == len(v) - 1
+    assert violation_mesh(p, np.zeros_like(viol), r, sides) is None
+    still = np.repeat(p[:1, :1], 60, axis=1)  # a curve that does not move: no NaN
+    v, _ = violation_mesh(still, viol[:1], r, sides)
+    assert np.isfinite(v).all()

@@ -11,6 +11,7 @@ import viser
 
 from ambit_lab.model import Robot
 from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.loop_process import LoopProcesses
 from ambit_lab.viz.workbench.tab import Tab
 from ambit_lab.viz.workbench_data import WorkbenchData
 
@@ -20,14 +21,24 @@ class Workbench:
     """What :func:`setup` built: the server, the shared data, one :class:`Tab` per client id.
 
     Attributes:
+        loops: the closed-loop worker processes the tabs share (None: closed loops run on
+            each tab's job thread, ``WorkbenchCfg.closed_loop_processes``).
         on_session: called with each new tab (tests, scripts).
     """
 
     server: viser.ViserServer
     data: WorkbenchData
     cfg: WorkbenchCfg
+    loops: LoopProcesses | None = None
     sessions: dict[int, Tab] = field(default_factory=dict)
     on_session: list[Callable[[Tab], None]] = field(default_factory=list)
+
+    def close(self) -> None:
+        """Close every tab and stop the closed-loop workers (the server is the caller's)."""
+        for tab in list(self.sessions.values()):
+            tab.close()
+        if self.loops is not None:
+            self.loops.close()
 
 
 def setup(
@@ -38,12 +49,13 @@ def setup(
 ) -> Workbench:
     """Serve the workbench on ``server``: each connecting tab gets its own :class:`Tab`."""
     cfg = cfg or WorkbenchCfg()
-    wb = Workbench(server, WorkbenchData(robot, data), cfg)
+    loops = LoopProcesses(robot.name) if cfg.closed_loop_processes else None
+    wb = Workbench(server, WorkbenchData(robot, data), cfg, loops)
     server.gui.configure_theme(control_width="large")
 
     @server.on_client_connect
     def _(client: viser.ClientHandle) -> None:
-        tab = Tab(client, wb.data, cfg)
+        tab = Tab(client, wb.data, cfg, wb.loops)
         wb.sessions[client.client_id] = tab
         for cb in wb.on_session:
             cb(tab)

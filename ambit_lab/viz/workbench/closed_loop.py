@@ -34,6 +34,7 @@ from ambit_lab.tasks import Task
 from ambit_lab.viz.playback import Execution
 from ambit_lab.viz.task_draw import GhostRobots
 from ambit_lab.viz.workbench.jobs import JobCancelledError
+from ambit_lab.viz.workbench.loop_process import LoopWorker
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -106,10 +107,15 @@ def run_outcome(
     cfg: MethodCfg,
     t_sat_s: float,
     on_step: StepHook | None = None,
+    worker: LoopWorker | None = None,
 ) -> MethodOutcome:
-    """Run one method on ``task`` (full dynamics) and collect its figures."""
+    """Run one method on ``task`` (full dynamics; in ``worker``'s process if given, else on
+    the calling thread) and collect its figures."""
     t0 = time.perf_counter()
-    rec, s = run_method(robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
+    if worker is not None:
+        rec, s = worker.run(task, cfg, t_sat_s, on_step)
+    else:
+        rec, s = run_method(robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
     label = LABELS.get(cfg.method, cfg.method)
     return MethodOutcome(
         method=cfg.method,
@@ -218,7 +224,18 @@ class ClosedLoopPanel:
         return True
 
     def _run(self, task: Task, ckpt: str, k: int, seed: int, cs: ConstraintSet) -> None:
-        """The job: t_sat once, ours, then B1 (each cancellable at every control step)."""
+        """The job: t_sat once, ours, then B1 (each cancellable at every control step), in a
+        worker process of the server's when it has them (``Tab.loops``)."""
+        loops = self.tab.loops
+        if loops is None:
+            self._run_in(None, task, ckpt, k, seed, cs)
+            return
+        with loops.worker() as w:
+            self._run_in(w, task, ckpt, k, seed, cs)
+
+    def _run_in(
+        self, w: LoopWorker | None, task: Task, ckpt: str, k: int, seed: int, cs: ConstraintSet
+    ) -> None:
         tab, cl, heavy = self.tab, self.state, self.tab.heavy
         robot = tab.data.robot
 
@@ -229,17 +246,17 @@ class ClosedLoopPanel:
 
         try:
             status("running ours")
-            t_sat = float(frozen_body_t_sat_s(robot, task)[0])
+            t_sat = w.t_sat_s(task) if w is not None else float(frozen_body_t_sat_s(robot, task)[0])
             heavy.check()
             cfg = method_cfg("ambit", ckpt=ckpt, k=k, seed=seed, constraints=cs)
-            ours = run_outcome(robot, task, cfg, t_sat, heavy.stage(0.0, OURS_SHARE))
+            ours = run_outcome(robot, task, cfg, t_sat, heavy.stage(0.0, OURS_SHARE), w)
             with tab.lock:
                 if not self._still_shown(task):
                     return
                 cl.ours = ours
             status("running B1")
             cfg = method_cfg("b1", ckpt=ckpt, k=k, seed=seed, constraints=cs)
-            b1 = run_outcome(robot, task, cfg, t_sat, heavy.stage(OURS_SHARE, 1.0))
+            b1 = run_outcome(robot, task, cfg, t_sat, heavy.stage(OURS_SHARE, 1.0), w)
         except JobCancelledError:
             status("cancelled")
             raise

@@ -32,6 +32,9 @@ class WorkbenchCfg:
         select_after_draw_s: after "Sample", the selector's verification starts this long
             after the curves were sent [s]: started at once, its MuJoCo rollouts took the GIL
             and the second core while the curves were sent (200 ms instead of 10) and drawn.
+        closed_loop_processes: closed loops run in worker processes
+            (:mod:`~ambit_lab.viz.workbench.loop_process`), off the server's GIL, so one tab's
+            run does not slow the other tabs' answers; False: on the tab's job thread.
     """
 
     face_ratio: float = LOD_SCENE
@@ -42,6 +45,7 @@ class WorkbenchCfg:
     k: int = 16
     cursor_period_s: float = 0.5
     select_after_draw_s: float = 0.25
+    closed_loop_processes: bool = True
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]

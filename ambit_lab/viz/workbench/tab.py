@@ -45,6 +45,7 @@ from ambit_lab.viz.workbench.coords import CoordsPanel, sample_verdicts
 from ambit_lab.viz.workbench.gui import TabGui, empty_figure
 from ambit_lab.viz.workbench.hwlog import HardwareLogPanel
 from ambit_lab.viz.workbench.jobs import HeavyJobs, JobCancelledError
+from ambit_lab.viz.workbench.loop_process import LoopProcesses
 from ambit_lab.viz.workbench.sampling import SamplePlanner, SampleResult, feasible_samples
 from ambit_lab.viz.workbench.scene import TabScene
 from ambit_lab.viz.workbench.shift_panel import ShiftPanel
@@ -59,10 +60,17 @@ Api = viser.ViserServer | viser.ClientHandle
 class Tab:
     """One browser tab of the workbench (``api``: its client handle; a server in tests)."""
 
-    def __init__(self, api: Api, data: WorkbenchData, cfg: WorkbenchCfg | None = None) -> None:
+    def __init__(
+        self,
+        api: Api,
+        data: WorkbenchData,
+        cfg: WorkbenchCfg | None = None,
+        loops: LoopProcesses | None = None,
+    ) -> None:
         self.api = api
         self.data = data
         self.cfg = cfg or WorkbenchCfg()
+        self.loops = loops  # the server's closed-loop worker processes (None: on the job thread)
         self.lock = threading.RLock()
         self.closed = False
         rob = data.robot

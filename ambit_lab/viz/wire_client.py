@@ -1,0 +1,167 @@
+"""A headless viser tab that reads its GUI off the wire: it decodes what the server sends, keeps
+the GUI components (label, value, markdown content) as the page would, and sends the messages a
+browser sends when a user clicks a button or types a value.
+
+It times what the server makes a user wait for, without a renderer: from the moment an edit
+leaves the "browser" until the window of messages holding the answer has arrived. The load check
+(``benchmarks/bench_app_load.py``) uses it for six users at once, whose six browsers would each
+render on their own machine, not on the server's cores.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import msgspec
+import zstandard
+
+from ambit_lab.viz.headless_client import HeadlessClient
+
+_HEADER = 16  # [bytes] decompressed and compressed sizes, little-endian uint64 each
+
+
+def decode_window(raw: bytes) -> list[dict[str, Any]]:
+    """The messages of one window as viser's server sends them (16-byte header, zstd-compressed
+    msgpack, then raw binary buffers, which are left out: arrays stay placeholders)."""
+    if len(raw) < _HEADER:
+        raise ValueError(f"a viser window has a {_HEADER}-byte header; got {len(raw)} bytes")
+    n_inner = int.from_bytes(raw[:8], "little")
+    n_comp = int.from_bytes(raw[8:16], "little")
+    inner = zstandard.ZstdDecompressor().decompress(
+        raw[_HEADER : _HEADER + n_comp], max_output_size=n_inner
+    )
+    return list(msgspec.msgpack.decode(inner)["messages"])
+
+
+def plain(markdown: str) -> str:
+    """Markdown as a page shows its text: emphasis and code marks dropped, hard line breaks
+    (two spaces, newline) as newlines (enough for the workbench's status lines)."""
+    return markdown.replace("  \n", "\n").replace("**", "").replace("__", "").replace("`", "")
+
+
+class WireClient(HeadlessClient):
+    """One tab on a viser server at ``host:port`` that keeps the server's GUI as data.
+
+    Attributes:
+        components: uuid -> the component's creation message (``type``, ``value``, ``props``
+            with ``label``, or ``_markdown`` for a markdown), kept current by the server's
+            updates.
+        windows: windows received so far.
+    """
+
+    def __init__(self, port: int, host: str = "127.0.0.1") -> None:
+        self.components: dict[str, dict[str, Any]] = {}
+        self.windows = 0
+        self._cv = threading.Condition()
+        super().__init__(port, host)
+
+    def __repr__(self) -> str:
+        return f"WireClient(components={len(self.components)}, windows={self.windows})"
+
+    def _drain(self) -> None:
+        try:
+            while True:
+                raw = self.ws.recv()
+                if isinstance(raw, bytes):
+                    self._apply(decode_window(raw))
+                    self.windows += 1
+        except Exception:  # the connection closed
+            with self._cv:
+                self._cv.notify_all()
+
+    def _apply(self, messages: list[dict[str, Any]]) -> None:
+        with self._cv:
+            for m in messages:
+                kind = m.get("type", "")
+                if kind == "GuiUpdateMessage" and m["uuid"] in self.components:
+                    c = self.components[m["uuid"]]
+                    for k, v in m["updates"].items():
+                        (c if k == "value" else c.setdefault("props", {}))[k] = v
+                elif kind == "GuiRemoveMessage":
+                    self.components.pop(m["uuid"], None)
+                elif kind.startswith("Gui") and "container_uuid" in m and "uuid" in m:
+                    self.components[m["uuid"]] = m
+            self._cv.notify_all()
+
+    # -- reading the GUI ----------------------------------------------------------------------
+    def text(self) -> str:
+        """Every visible markdown's content as text (:func:`plain`), in arrival order."""
+        with self._cv:
+            return self._text()
+
+    def _text(self) -> str:
+        return "\n".join(
+            plain(str(c["props"].get("_markdown", "")))  # viser sends it as "_markdown"
+            for c in self.components.values()
+            if c["type"] == "GuiMarkdownMessage" and c["props"].get("visible", True)
+        )
+
+    def find(self, label: str, kind: str = "GuiButtonMessage", timeout_s: float = 0.0) -> str:
+        """The uuid of the first visible component of message type ``kind`` labelled ``label``,
+        waiting up to ``timeout_s`` for it to arrive.
+
+        Raises:
+            KeyError: no such component; the message lists the labels there are.
+        """
+
+        def match() -> str | None:
+            for uuid, c in self.components.items():
+                p = c.get("props", {})
+                if c["type"] == kind and p.get("label") == label and p.get("visible", True):
+                    return uuid
+            return None
+
+        with self._cv:
+            self._cv.wait_for(lambda: match() is not None, timeout_s)
+            if (uuid := match()) is not None:
+                return uuid
+            labels = sorted(
+                str(c.get("props", {}).get("label"))
+                for c in self.components.values()
+                if c["type"] == kind
+            )
+        raise KeyError(f"no visible {kind} labelled {label!r}; there are: {labels}")
+
+    def value(self, uuid: str) -> Any:
+        """A component's current value."""
+        with self._cv:
+            return self.components[uuid].get("value")
+
+    # -- acting as the user -------------------------------------------------------------------
+    def send_update(self, uuid: str, **updates: Any) -> None:
+        """Send what the browser sends when the user changes a component (``value=True``: a
+        click), and show the change here as the page does."""
+        msg = {"type": "GuiUpdateMessage", "uuid": uuid, "updates": updates}
+        self._apply([msg])  # the page shows its own edit (the server does not echo it back)
+        self.ws.send(msgspec.msgpack.encode(msg))
+
+    def click(self, label: str) -> None:
+        """Click the visible button labelled ``label``."""
+        self.send_update(self.find(label), value=True)
+
+    def wait_for_text(self, text: str, timeout_s: float = 60.0) -> float:
+        """Wait until a markdown shows ``text``; the time it arrived [s, ``perf_counter``].
+
+        Raises:
+            TimeoutError: it did not arrive within ``timeout_s``; the message quotes the GUI.
+        """
+        with self._cv:
+            if not self._cv.wait_for(lambda: text in self._text(), timeout_s):
+                shown = self._text()[-600:]
+                raise TimeoutError(
+                    f"the tab never showed {text!r} in {timeout_s} s; it shows: {shown!r}"
+                )
+            return time.perf_counter()
+
+    def time_answer(self, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> float:
+        """Milliseconds from ``act()`` (which sends the user's edit) until a markdown shows
+        ``text`` (the window holding it received and decoded)."""
+        t0 = time.perf_counter()
+        act()
+        return 1e3 * (self.wait_for_text(text, timeout_s) - t0)
+
+
+__all__ = ["WireClient", "decode_window", "plain"]

@@ -1,0 +1,86 @@
+"""Users of the load check's wire mode (``bench_app_load.py --mode wire``): each a process of its
+own holding one :class:`~ambit_lab.viz.wire_client.WireClient` tab, as six users on six machines
+hold one browser each. A user connects, reports ``"connected"``, waits for its plan on its pipe,
+acts it out and sends back its times [ms].
+
+Plans (dicts, sent by the benchmark, which knows each tab's fan and so the counts to expect):
+- ``{"kind": "edit", "episode": label, "add_text": ..., "sizes": [(x [m], text), ...],
+  "rounds": R, "reps": N}``: R rounds of: N times "Add keep-out box" until ``add_text``, then
+  "Clear constraints"; one box; N edits of its x size alternating over ``sizes`` until the
+  text. Returns ``{"add_box": [...], "edit_box": [...], "text": the tab's final text}``.
+- ``{"kind": "closed_loop", "first_run": n}``: "Run closed loop" until "closed loop n: done",
+  again and again until the benchmark sends ``"stop"``. Returns ``{"closed_loop": [...],
+  "text": ...}``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from ambit_lab.viz.wire_client import WireClient
+
+THINK_S = 0.3  # a user's pause between two actions [s] (the scene work of the last one is done)
+CLEARED = "no constraints: survive:"
+
+
+def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, list[float]]:
+    c.wait_for_text(plan["episode"], timeout_s)
+    out: dict[str, list[float]] = {"add_box": [], "edit_box": []}
+    for _ in range(plan["rounds"]):
+        if CLEARED not in c.text():
+            c.click("Clear constraints")
+            c.wait_for_text(CLEARED, timeout_s)
+        for _ in range(plan["reps"]):
+            time.sleep(THINK_S)
+            ms = c.time_answer(lambda: c.click("Add keep-out box"), plan["add_text"], timeout_s)
+            out["add_box"].append(ms)
+            time.sleep(THINK_S)
+            c.click("Clear constraints")
+            c.wait_for_text(CLEARED, timeout_s)
+        time.sleep(THINK_S)
+        c.click("Add keep-out box")
+        c.wait_for_text(plan["add_text"], timeout_s)
+        field = c.find("size [m]", "GuiVector3Message", timeout_s)  # (they follow the count)
+        for i in range(plan["reps"]):
+            size, text = plan["sizes"][(i + 1) % len(plan["sizes"])]
+            _, y, z = c.value(field)
+            time.sleep(THINK_S)
+            ms = c.time_answer(
+                lambda f=field, s=size, y=y, z=z: c.send_update(f, value=(s, y, z)),  # type: ignore[misc]
+                text,
+                timeout_s,
+            )
+            out["edit_box"].append(ms)
+    time.sleep(THINK_S)  # the last answer's scene work done: the text is the tab's final one
+    return {**out, "text": c.text()}
+
+
+def _closed_loops(
+    c: WireClient, plan: dict[str, Any], conn: Any, timeout_s: float
+) -> dict[str, Any]:
+    n, times = plan["first_run"], []
+    while not conn.poll():
+        times.append(
+            c.time_answer(lambda: c.click("Run closed loop"), f"closed loop {n}: done", timeout_s)
+        )
+        n += 1
+        time.sleep(THINK_S)  # the job ends just after the page says done
+    return {"closed_loop": times, "text": c.text()}
+
+
+def user(port: int, conn: Any, timeout_s: float) -> None:
+    """One user's process: connect to the server on ``port``, then act out the plan received on
+    ``conn`` (a multiprocessing pipe end) and send back its times, or the error."""
+    c = WireClient(port)
+    try:
+        conn.send("connected")
+        plan = conn.recv()
+        if plan["kind"] == "edit":
+            conn.send(_edits(c, plan, timeout_s))
+        else:
+            conn.send(_closed_loops(c, plan, conn, timeout_s))
+    except Exception as err:  # handed to the benchmark
+        conn.send(RuntimeError(f"{type(err).__name__}: {err}"))
+    finally:
+        c.close()

@@ -1,0 +1,50 @@
+"""A tab driven over the websocket as a browser drives it (:class:`WireClient`): the workbench's
+buttons and fields answer with the library's counts, and two users' tabs keep their own state."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import pytest
+
+from ambit_lab.planner import ConstraintSet
+from ambit_lab.planner.fan import default_keep_out_box
+from ambit_lab.viz.wire_client import WireClient
+from ambit_lab.viz.workbench import survivors
+
+
+def _connect(workbench: Any) -> tuple[WireClient, Any]:
+    before = set(workbench.sessions)
+    client = WireClient(workbench.server.get_port())
+    deadline = time.monotonic() + 60.0
+    while not (new := set(workbench.sessions) - before):
+        assert time.monotonic() < deadline, "no session for the wire client"
+        time.sleep(0.05)
+    client.wait_for_text("no constraints: survive:", 60.0)
+    return client, workbench.sessions[new.pop()]
+
+
+def test_add_and_resize_a_box_over_the_wire(workbench: Any) -> None:
+    a, tab_a = _connect(workbench)
+    b, tab_b = _connect(workbench)
+    try:
+        fan, tol = tab_a.fan, tab_a.state.tolerance
+        box = default_keep_out_box(fan, tol)
+        n = survivors(fan, tol, ConstraintSet((box,)))
+        a.click("Add keep-out box")
+        a.wait_for_text(f"constraints (1): survive: {n} valid", 30.0)
+        assert tab_a.state.counts.surviving == n
+        field = a.find("size [m]", "GuiVector3Message", 30.0)  # the fields follow the count
+        bigger = (box.size_m[0] + 0.16, *box.size_m[1:])
+        m = survivors(fan, tol, ConstraintSet((dataclasses.replace(box, size_m=bigger),)))
+        a.send_update(field, value=bigger)
+        a.wait_for_text(f"constraints (1): survive: {m} valid", 30.0)
+        assert m != n and tab_a.state.constraints.constraints[0].size_m == pytest.approx(bigger)
+        # the other user's tab saw none of it
+        assert len(tab_b.state.constraints) == 0
+        assert "no constraints: survive:" in b.text() and "constraints (1)" not in b.text()
+    finally:
+        a.close()
+        b.close()

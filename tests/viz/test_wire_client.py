@@ -1,0 +1,80 @@
+"""The wire client reads a real viser server's GUI off the websocket and acts on it as a browser
+does (a click, a typed value); the server's callbacks run and their answers arrive."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+import viser
+
+from ambit_lab.viz.wire_client import WireClient, decode_window
+
+
+@pytest.fixture
+def server() -> Any:
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+def test_click_and_value_reach_the_server_and_the_answer_arrives(server: viser.ViserServer) -> None:
+    md = server.gui.add_markdown("clicks: 0")
+    button = server.gui.add_button("Ping")
+    size = server.gui.add_vector3("size [m]", initial_value=(0.1, 0.2, 0.3))
+    clicks = [0]
+
+    @button.on_click
+    def _(_: Any) -> None:
+        clicks[0] += 1
+        md.content = f"clicks: {clicks[0]}"
+
+    @size.on_update
+    def _(_: Any) -> None:
+        md.content = f"x = {size.value[0]:.3f}"
+
+    client = WireClient(server.get_port())
+    try:
+        client.wait_for_text("clicks: 0", 30.0)
+        assert client.find("size [m]", "GuiVector3Message")
+        ms = client.time_answer(lambda: client.click("Ping"), "clicks: 1", 30.0)
+        assert clicks[0] == 1 and 0.0 < ms < 30e3
+        uuid = client.find("size [m]", "GuiVector3Message")
+        client.send_update(uuid, value=(0.25, 0.2, 0.3))
+        client.wait_for_text("x = 0.250", 30.0)
+        assert size.value == pytest.approx((0.25, 0.2, 0.3))
+        assert client.value(uuid) == pytest.approx((0.25, 0.2, 0.3))  # shown as typed
+        button.visible = False
+        with pytest.raises(TimeoutError, match="never showed"):
+            client.wait_for_text("clicks: 2", 0.5)
+    finally:
+        client.close()
+
+
+def test_find_names_the_labels_there_are(server: viser.ViserServer) -> None:
+    server.gui.add_button("Ping")
+    client = WireClient(server.get_port())
+    try:
+        client.wait_for_text("", 30.0)
+        server.flush()
+        import time
+
+        deadline = time.monotonic() + 30.0
+        while not client.components and time.monotonic() < deadline:
+            time.sleep(0.02)
+        with pytest.raises(KeyError, match="'Ping'"):
+            client.find("Pong")
+    finally:
+        client.close()
+
+
+def test_a_short_window_is_refused() -> None:
+    with pytest.raises(ValueError, match="16-byte header"):
+        decode_window(b"\x00" * 5)
+
+
+def test_plain_reads_markdown_as_the_page_shows_it() -> None:
+    from ambit_lab.viz.wire_client import plain
+
+    md = "41 valid  \nconstraints (1): **survive: 12** valid, `main-s0-000018`"
+    assert plain(md) == "41 valid\nconstraints (1): survive: 12 valid, main-s0-000018"
