@@ -1,27 +1,35 @@
-"""Load check of the workbench (issue 14): one server, six headless Chromium pages (each its own
-browser, as six users have), five editing constraints while the sixth runs closed loops.
+"""Load check of the workbench (issue 14): one server, six users, five editing constraints while
+the sixth runs closed loops. Two modes:
 
-1. Single tab: one page alone times each edit type as ``bench_app_browser.py`` does (from a
-   click on "Add keep-out box" until the page shows the new "survive: N"; from typing a new x
-   size of the box until the count changes), ``reps`` times each per round, ``rounds`` rounds.
-2. Under load: six pages open; five (each on its own demo episode) run the same rounds at
-   once, while the sixth clicks "Run closed loop" again and again (ours and B1 in full
-   dynamics on its job thread) until they are done.
+- ``--mode wire`` (default): each user is a process of its own holding a
+  :class:`~ambit_lab.viz.wire_client.WireClient` tab (``wire_users.py``), timing from the moment
+  its edit leaves until the window of messages holding the answer has arrived: what the server
+  makes six users wait for, with their six renderers on their own machines, as they would be.
+- ``--mode browser``: six headless Chromium pages (each its own browser), timing to the painted
+  page as ``bench_app_browser.py`` does. On this 2-core machine the six pages' software WebGL
+  takes the cores, so this mode measures the machine as much as the server.
 
-Where the time goes: the cores used during each phase by the server (this process: GUI
-answers, scene updates, the closed loops), by the browsers' GPU processes (software WebGL:
-each page renders at least once a second, viser's heartbeat, even when idle), their renderers
-(JavaScript) and by the rest of the machine.
+1. Single tab: one user alone adds a keep-out box until "survive: N" shows, clears it,
+   ``reps`` times; then edits the box's x size back and forth ``reps`` times until the count
+   changes; ``rounds`` rounds (wire users pause ``wire_users.THINK_S`` between actions).
+2. Under load: six users; five (each on its own demo episode) run the same rounds at once,
+   while the sixth clicks "Run closed loop" again and again (ours and B1 in full dynamics, in
+   the server's closed-loop worker process) until they are done.
+
+Where the time goes: the cores used during each phase by the server (this process: GUI answers,
+scene updates), by the closed-loop worker, by the users (wire) or the browsers' processes
+(browser: ``gpu-process`` is software WebGL) and by the rest of the machine.
 
 Reported: per editing tab the median of each edit, its ratio to the single-tab median, and the
 share of edits answered within twice the single-tab median (the issue's bar: every edit). Then
-the leak check: each tab's surviving count (its state and its page) is the library's count for
-its own constraints, the tabs' states differ where their edits do (own episode, own box), and
-the closed-loop tab kept no constraints.
+the leak check: each tab's surviving count (its state and the text its user sees) is the
+library's count for its own constraints, the tabs' states differ where their edits do (own
+episode, own box), and the closed-loop tab kept no constraints.
 
-Run: ``nice .venv/bin/python benchmarks/bench_app_load.py [--json] [--write] [--reps 5]
-[--rounds 3] [--viewport 1200x760] [--face-ratio 0.07]``; ``--write`` writes
-``results/app/bench_load.json`` (by default nothing is written: ``make bench`` runs it).
+Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
+[--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]``;
+``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
+nothing is written: ``make bench`` runs it).
 """
 
 from __future__ import annotations
@@ -145,11 +153,12 @@ def renice_browsers() -> int:
     return changed
 
 
-def cpu_snapshot() -> dict[str, float]:
+def cpu_snapshot(kinds: dict[int, str] | None = None) -> dict[str, float]:
     """CPU seconds used so far: by this process (the server: GUI answers, scene updates, the
     closed loops) and by its browsers' processes per kind (``gpu-process``: software WebGL,
     ``renderer``: the pages' JavaScript, ``browser`` and the rest), and busy on the whole
-    machine (``machine``; the rest of the machine = machine - ours)."""
+    machine (``machine``; the rest of the machine = machine - ours). ``kinds``: pid -> kind
+    of child processes to name (the wire users, the closed-loop workers)."""
     import psutil
 
     me = psutil.Process()
@@ -160,7 +169,9 @@ def cpu_snapshot() -> dict[str, float]:
             cpu = sum(proc.cpu_times()[:2])
         except psutil.Error:
             continue
-        kind = next((a[7:] for a in args if a.startswith("--type=")), proc.name())
+        kind = (kinds or {}).get(proc.pid) or next(
+            (a[7:] for a in args if a.startswith("--type=")), proc.name()
+        )
         out[kind] = out.get(kind, 0.0) + cpu
     t = psutil.cpu_times()
     out["machine"] = sum(t) - t.idle - getattr(t, "iowait", 0.0)
@@ -308,11 +319,14 @@ def _result(conn: Any) -> dict[str, Any]:
     return res
 
 
-def run_wire(reps: int, rounds: int, face_ratio: float | None) -> Run:
+def run_wire(reps: int, rounds: int, face_ratio: float | None, switch_s: float | None) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
     ctx = mp.get_context("spawn")
-    with serve_workbench(face_ratio=face_ratio) as wb:
+    with serve_workbench(face_ratio=face_ratio, switch_interval_s=switch_s) as wb:
+        if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
+            with wb.loops.worker():
+                pass
         proc, conn, tab = _user(ctx, wb)
         _log("user 1 connected; single-tab edits")
         cpu0, t0 = cpu_snapshot(), time.perf_counter()
@@ -330,12 +344,14 @@ def run_wire(reps: int, rounds: int, face_ratio: float | None) -> Run:
         while not loop_tab.state.job.running:  # the first closed loop has started
             time.sleep(0.01)
         _log("closed loop running; five users editing")
-        cpu0, t0 = cpu_snapshot(), time.perf_counter()
+        kinds = {p.pid: "wire_users" for p, _, _ in users}
+        kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
+        cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
         for (_, c, _), plan in zip(users[:5], plans, strict=True):
             c.send(plan)
         loaded = [_result(c) for _, c, _ in users[:5]]
         load_s = time.perf_counter() - t0
-        cpu_load = cpu_used(cpu0, cpu_snapshot(), load_s)
+        cpu_load = cpu_used(cpu0, cpu_snapshot(kinds), load_s)
         loop_conn.send("stop")
         looped = _result(loop_conn)
         loops = [ms / 1e3 for ms in looped["closed_loop"]]
@@ -428,6 +444,7 @@ def main(
     rounds: int = 3,
     viewport: str = f"{VIEWPORT['width']}x{VIEWPORT['height']}",
     face_ratio: float | None = None,
+    switch_interval_s: float | None = None,
     out: Path | None = None,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
@@ -436,7 +453,7 @@ def main(
     vp = _viewport(viewport)
     t_start = time.perf_counter()
     if mode == "wire":
-        r = run_wire(reps, rounds, face_ratio)
+        r = run_wire(reps, rounds, face_ratio, switch_interval_s)
     else:
         r = run_browser(reps, rounds, vp, face_ratio)
     single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
@@ -481,6 +498,7 @@ def main(
             "viewport": vp if mode == "browser" else None,
             "think_s": wire_users.THINK_S if mode == "wire" else None,
             "face_ratio": face_ratio,
+            "switch_interval_s": sys.getswitchinterval(),
             "cpus": os.cpu_count(),
             "loadavg_at_end": os.getloadavg(),
         },

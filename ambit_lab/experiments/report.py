@@ -189,14 +189,19 @@ def _e3(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
     d = _load(path)
     rows = _rows_by_name(d)
     n = "" if d is None else f", {d['episodes']} episodes x {d['seeds']} seed(s), {d['scale']}"
+    paper_cols = "ours (CVAE) / B1 / B4" if robot == "g1" else "the first four"
     t = _Table(
-        f"E3, {robot.upper()}: success at mild under the five shifts, ours (CVAE) / B1 / B4 / "
-        f"ours + bounds in tracker (paper: the first three){n}",
+        f"E3, {robot.upper()}: success at mild under the five shifts, ours (CVAE) / ours (flow) / "
+        f"B1 / B4 / ours + bounds in tracker (paper: {paper_cols}){n}",
         str(path),
     )
     for shift, paper in E3_PAPER.items():
-        vals = PAPER_G1_E3[shift] if robot == "g1" else tuple(paper[m][0] for m in METHODS3)
-        cells = [rows.get(f"{shift}__{m}") for m in (*METHODS3, "ours_bounds")]
+        vals = (
+            PAPER_G1_E3[shift]
+            if robot == "g1"
+            else tuple(paper[m][0] for m in ("ours", "flow", "b1", "b4"))
+        )
+        cells = [rows.get(f"{shift}__{m}") for m in ("ours", "flow", "b1", "b4", "ours_bounds")]
         ours = " / ".join(NOT_YET if c is None else _num(c["success_mild"]["mean"]) for c in cells)
         t.add(shift, ours, " / ".join(f"{v:.2f}" for v in vals))
     return t.text(), d

@@ -3,6 +3,7 @@ tab, sharing the data (:class:`~ambit_lab.viz.workbench_data.WorkbenchData`), no
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,6 +50,8 @@ def setup(
 ) -> Workbench:
     """Serve the workbench on ``server``: each connecting tab gets its own :class:`Tab`."""
     cfg = cfg or WorkbenchCfg()
+    if cfg.switch_interval_s is not None:
+        sys.setswitchinterval(cfg.switch_interval_s)
     loops = LoopProcesses(robot.name) if cfg.closed_loop_processes else None
     wb = Workbench(server, WorkbenchData(robot, data), cfg, loops)
     server.gui.configure_theme(control_width="large")

@@ -35,6 +35,10 @@ class WorkbenchCfg:
         closed_loop_processes: closed loops run in worker processes
             (:mod:`~ambit_lab.viz.workbench.loop_process`), off the server's GIL, so one tab's
             run does not slow the other tabs' answers; False: on the tab's job thread.
+        switch_interval_s: the interpreter's thread switch interval while serving [s]
+            (``sys.setswitchinterval``; None: leave it). An answer passes through several
+            threads (the websocket loop, the callback, the send); while other tabs' scene
+            work holds the GIL, each hand-over waits up to one interval (5 ms by default).
     """
 
     face_ratio: float = LOD_SCENE
@@ -46,6 +50,7 @@ class WorkbenchCfg:
     cursor_period_s: float = 0.5
     select_after_draw_s: float = 0.25
     closed_loop_processes: bool = True
+    switch_interval_s: float | None = 0.001
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]
