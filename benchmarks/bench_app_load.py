@@ -295,7 +295,7 @@ def _user(ctx: Any, wb: Any) -> tuple[Any, Any, Any]:
     return proc, conn, wb.sessions[new.pop()]
 
 
-def _edit_plan(tab: Any, episode: int, rounds: int, reps: int) -> dict[str, Any]:
+def _edit_plan(tab: Any, episode: int, rounds: int, reps: int, think_s: float) -> dict[str, Any]:
     """Show demo episode ``episode`` in ``tab``; the plan of its user, with the counts the
     library gives for the default box and its two x sizes."""
     tab.load_episode(episode)
@@ -309,6 +309,7 @@ def _edit_plan(tab: Any, episode: int, rounds: int, reps: int) -> dict[str, Any]
         "sizes": [(x, f"constraints (1): survive: {k} valid") for x, k in two_sizes(fan, tol, box)],
         "rounds": rounds,
         "reps": reps,
+        "think_s": think_s,
     }
 
 
@@ -319,18 +320,26 @@ def _result(conn: Any) -> dict[str, Any]:
     return res
 
 
-def run_wire(reps: int, rounds: int, face_ratio: float | None, switch_s: float | None) -> Run:
+def run_wire(
+    reps: int,
+    rounds: int,
+    face_ratio: float | None,
+    switch_s: float | None,
+    think_s: float,
+    loop_processes: bool,
+) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
     ctx = mp.get_context("spawn")
-    with serve_workbench(face_ratio=face_ratio, switch_interval_s=switch_s) as wb:
+    cfg = {"face_ratio": face_ratio, "switch_interval_s": switch_s}
+    with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
         if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
             with wb.loops.worker():
                 pass
         proc, conn, tab = _user(ctx, wb)
         _log("user 1 connected; single-tab edits")
         cpu0, t0 = cpu_snapshot(), time.perf_counter()
-        conn.send(_edit_plan(tab, EDITOR_EPISODES[0], rounds, reps))
+        conn.send(_edit_plan(tab, EDITOR_EPISODES[0], rounds, reps, think_s))
         single = _result(conn)
         cpu_single = cpu_used(cpu0, cpu_snapshot(), time.perf_counter() - t0)
         proc.join(30.0)
@@ -338,17 +347,18 @@ def run_wire(reps: int, rounds: int, face_ratio: float | None, switch_s: float |
         users = [_user(ctx, wb) for _ in range(6)]
         _log("six users connected")
         editors = zip(users[:5], EDITOR_EPISODES, strict=True)
-        plans = [_edit_plan(t, ep, rounds, reps) for (_, _, t), ep in editors]
+        plans = [_edit_plan(t, ep, rounds, reps, think_s) for (_, _, t), ep in editors]
         _, loop_conn, loop_tab = users[5]
-        loop_conn.send({"kind": "closed_loop", "first_run": loop_tab.state.closed_loop.runs + 1})
+        first = loop_tab.state.closed_loop.runs + 1
+        loop_conn.send({"kind": "closed_loop", "first_run": first, "think_s": think_s})
         while not loop_tab.state.job.running:  # the first closed loop has started
             time.sleep(0.01)
         _log("closed loop running; five users editing")
         kinds = {p.pid: "wire_users" for p, _, _ in users}
         kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
         cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
-        for (_, c, _), plan in zip(users[:5], plans, strict=True):
-            c.send(plan)
+        for i, ((_, c, _), plan) in enumerate(zip(users[:5], plans, strict=True)):
+            c.send(plan | {"start_delay_s": i * think_s / 5})  # starts spread over one pause
         loaded = [_result(c) for _, c, _ in users[:5]]
         load_s = time.perf_counter() - t0
         cpu_load = cpu_used(cpu0, cpu_snapshot(kinds), load_s)
@@ -445,6 +455,8 @@ def main(
     viewport: str = f"{VIEWPORT['width']}x{VIEWPORT['height']}",
     face_ratio: float | None = None,
     switch_interval_s: float | None = None,
+    think_s: float = wire_users.THINK_S,
+    closed_loop_processes: bool = True,
     out: Path | None = None,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
@@ -453,7 +465,7 @@ def main(
     vp = _viewport(viewport)
     t_start = time.perf_counter()
     if mode == "wire":
-        r = run_wire(reps, rounds, face_ratio, switch_interval_s)
+        r = run_wire(reps, rounds, face_ratio, switch_interval_s, think_s, closed_loop_processes)
     else:
         r = run_browser(reps, rounds, vp, face_ratio)
     single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
@@ -496,7 +508,8 @@ def main(
             "reps": reps,
             "rounds": rounds,
             "viewport": vp if mode == "browser" else None,
-            "think_s": wire_users.THINK_S if mode == "wire" else None,
+            "think_s": think_s if mode == "wire" else None,
+            "closed_loop_processes": closed_loop_processes,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),
             "cpus": os.cpu_count(),

@@ -20,52 +20,55 @@ from typing import Any
 
 from ambit_lab.viz.wire_client import WireClient
 
-THINK_S = 0.3  # a user's pause between two actions [s] (the scene work of the last one is done)
+THINK_S = 0.3  # a user's default pause between two actions [s] (plans may set "think_s")
 CLEARED = "no constraints: survive:"
 
 
-def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, list[float]]:
+def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, Any]:
+    think = plan.get("think_s", THINK_S)
     c.wait_for_text(plan["episode"], timeout_s)
+    time.sleep(plan.get("start_delay_s", 0.0))  # users do not all click at the same instant
     out: dict[str, list[float]] = {"add_box": [], "edit_box": []}
     for _ in range(plan["rounds"]):
         if CLEARED not in c.text():
             c.click("Clear constraints")
             c.wait_for_text(CLEARED, timeout_s)
         for _ in range(plan["reps"]):
-            time.sleep(THINK_S)
+            time.sleep(think)
             ms = c.time_answer(lambda: c.click("Add keep-out box"), plan["add_text"], timeout_s)
             out["add_box"].append(ms)
-            time.sleep(THINK_S)
+            time.sleep(think)
             c.click("Clear constraints")
             c.wait_for_text(CLEARED, timeout_s)
-        time.sleep(THINK_S)
+        time.sleep(think)
         c.click("Add keep-out box")
         c.wait_for_text(plan["add_text"], timeout_s)
         field = c.find("size [m]", "GuiVector3Message", timeout_s)  # (they follow the count)
         for i in range(plan["reps"]):
             size, text = plan["sizes"][(i + 1) % len(plan["sizes"])]
             _, y, z = c.value(field)
-            time.sleep(THINK_S)
+            time.sleep(think)
             ms = c.time_answer(
                 lambda f=field, s=size, y=y, z=z: c.send_update(f, value=(s, y, z)),  # type: ignore[misc]
                 text,
                 timeout_s,
             )
             out["edit_box"].append(ms)
-    time.sleep(THINK_S)  # the last answer's scene work done: the text is the tab's final one
+    time.sleep(think)  # the last answer's scene work done: the text is the tab's final one
     return {**out, "text": c.text()}
 
 
 def _closed_loops(
     c: WireClient, plan: dict[str, Any], conn: Any, timeout_s: float
 ) -> dict[str, Any]:
-    n, times = plan["first_run"], []
+    n, times, think = plan["first_run"], [], plan.get("think_s", THINK_S)
     while not conn.poll():
         times.append(
             c.time_answer(lambda: c.click("Run closed loop"), f"closed loop {n}: done", timeout_s)
         )
+        c.wait_for_text("closed loop: done", timeout_s)  # the job ends just after the panel's done
         n += 1
-        time.sleep(THINK_S)  # the job ends just after the page says done
+        time.sleep(think)
     return {"closed_loop": times, "text": c.text()}
 
 

@@ -14,7 +14,6 @@ from typing import NamedTuple
 
 import numpy as np
 import plotly.graph_objects as go
-from plotly.subplots import make_subplots
 
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.recruitment import recruitment_onset_s
@@ -23,6 +22,7 @@ from ambit_lab.model import Robot
 from ambit_lab.model.support import signed_margin
 from ambit_lab.oracle.episode import EpisodeResult
 from ambit_lab.tasks import Task
+from ambit_lab.viz.plot_cursor import axis_suffix, subplot_layout
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,46 +137,89 @@ def execution_figure(
     series: Series, tolerance: str, t_sat_s: float | None, t_rec_s: float | None
 ) -> go.Figure:
     """Three stacked plots: hand errors against the tolerance, CoM margin, pelvis speed, with
-    vertical markers at t_sat and t_rec (when finite)."""
+    vertical markers at t_sat and t_rec (when finite).
+
+    Built as one figure dict on a cached subplot layout (``subplot_layout``) with explicit
+    shapes, not validated: ``make_subplots`` with ``add_hline``/``add_vline`` took about 200 ms
+    a figure (now about 10), holding the server's GIL at every episode load and closed loop."""
     tol = {t.name: t for t in TOLERANCES}[tolerance]
-    fig = make_subplots(rows=3, cols=1, shared_xaxes=True, vertical_spacing=0.06)
-    t = series.t_s
-    for h, (name, color) in enumerate((("left", "#1f77b4"), ("right", "#d62728"))):
-        fig.add_trace(
-            go.Scatter(
-                x=t, y=100 * series.err_pos_m[:, h], name=f"{name} hand [cm]", line_color=color
-            ),
-            row=1,
-            col=1,
-        )
-    fig.add_hline(y=100 * tol.pos_m, line_dash="dash", line_color="grey", row=1, col=1)
-    fig.add_trace(
-        go.Scatter(
-            x=t, y=100 * series.com_support_margin_m, name="CoM margin [cm]", line_color="#2ca02c"
-        ),
-        row=2,
-        col=1,
-    )
-    fig.add_hline(y=0.0, line_dash="dot", line_color="grey", row=2, col=1)
-    fig.add_trace(
-        go.Scatter(x=t, y=series.pelvis_speed_mps, name="pelvis [m/s]", line_color="#9467bd"),
-        row=3,
-        col=1,
-    )
+    layout = subplot_layout(3, 1, ("", "", ""), v_gap=0.06)
+    t = np.asarray(series.t_s, dtype=float).tolist()
+
+    def line(y: np.ndarray, name: str, color: str, row: int) -> dict[str, object]:
+        sfx = axis_suffix(row)
+        return {
+            "type": "scatter",
+            "x": t,
+            "y": np.asarray(y, dtype=float).tolist(),
+            "name": name,
+            "line": {"color": color},
+            "xaxis": f"x{sfx}",
+            "yaxis": f"y{sfx}",
+        }
+
+    data = [
+        line(100 * series.err_pos_m[:, 0], "left hand [cm]", "#1f77b4", 0),
+        line(100 * series.err_pos_m[:, 1], "right hand [cm]", "#d62728", 0),
+        line(100 * series.com_support_margin_m, "CoM margin [cm]", "#2ca02c", 1),
+        line(series.pelvis_speed_mps, "pelvis [m/s]", "#9467bd", 2),
+    ]
+    shapes: list[dict[str, object]] = [
+        {
+            "type": "line",
+            "xref": f"x{axis_suffix(row)} domain",
+            "yref": f"y{axis_suffix(row)}",
+            "x0": 0.0,
+            "x1": 1.0,
+            "y0": y,
+            "y1": y,
+            "line": {"color": "grey", "dash": dash},
+        }
+        for row, y, dash in ((0, 100 * tol.pos_m, "dash"), (1, 0.0, "dot"))
+    ]
+    annotations: list[dict[str, object]] = []
     for name, value, color in (("t_sat", t_sat_s, "#ff7f0e"), ("t_rec", t_rec_s, "#17becf")):
-        if value is not None and math.isfinite(value):
-            fig.add_vline(x=value, line_color=color, line_dash="dash", annotation_text=name)
-    fig.update_yaxes(title_text="err [cm]", row=1, col=1)
-    fig.update_yaxes(title_text="CoM [cm]", row=2, col=1)
-    fig.update_yaxes(title_text="v [m/s]", row=3, col=1)
-    fig.update_xaxes(title_text="t [s]", row=3, col=1)
-    fig.update_layout(
+        if value is None or not math.isfinite(value):
+            continue
+        for row in range(3):
+            sfx = axis_suffix(row)
+            shapes.append(
+                {
+                    "type": "line",
+                    "xref": f"x{sfx}",
+                    "yref": f"y{sfx} domain",
+                    "x0": value,
+                    "x1": value,
+                    "y0": 0.0,
+                    "y1": 1.0,
+                    "line": {"color": color, "dash": "dash"},
+                }
+            )
+        annotations.append(
+            {
+                "text": name,
+                "x": value,
+                "xref": "x",
+                "y": 1.0,
+                "yref": "y domain",
+                "showarrow": False,
+                "xanchor": "left",
+                "yanchor": "top",
+            }
+        )
+    for row, title in enumerate(("err [cm]", "CoM [cm]", "v [m/s]")):
+        layout.setdefault(f"yaxis{axis_suffix(row)}", {})["title"] = {"text": title}
+    layout.setdefault(f"xaxis{axis_suffix(2)}", {})["title"] = {"text": "t [s]"}
+    layout.update(
+        shapes=shapes,
+        annotations=annotations,
         height=420,
         margin={"l": 40, "r": 10, "t": 10, "b": 30},
         legend={"orientation": "h", "y": 1.08, "font": {"size": 9}},
         font={"size": 9},
     )
-    return fig
+    # built from plain JSON here, so plotly's validation (about 60 ms of the 70) is skipped
+    return go.Figure({"data": data, "layout": layout}, _validate=False)
 
 
 __all__ = ["Execution", "Series", "execution_figure", "execution_series"]

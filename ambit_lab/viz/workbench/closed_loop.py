@@ -165,8 +165,8 @@ class ClosedLoopState:
 
 
 def b1_overlay(fig: go.Figure, b1: Execution) -> go.Figure:
-    """Add B1's hand errors (dotted, [cm]) to the hand-error plot (row 1) of an execution
-    figure."""
+    """Add B1's hand errors (dotted, [cm]) to the hand-error plot (the first subplot, axes x
+    and y) of an execution figure."""
     import plotly.graph_objects as go
 
     assert b1.record is not None
@@ -178,9 +178,9 @@ def b1_overlay(fig: go.Figure, b1: Execution) -> go.Figure:
                 y=100 * err[:, h],
                 name=f"B1 {name} [cm]",
                 line={"color": color, "dash": "dot"},
-            ),
-            row=1,
-            col=1,
+                xaxis="x",
+                yaxis="y",
+            )
         )
     return fig
 

@@ -39,6 +39,8 @@ class WorkbenchCfg:
             (``sys.setswitchinterval``; None: leave it). An answer passes through several
             threads (the websocket loop, the callback, the send); while other tabs' scene
             work holds the GIL, each hand-over waits up to one interval (5 ms by default).
+            Measured by the load check: 1 ms made "Add keep-out box" under load slower
+            (median 38-70 ms against 7-23 ms at 5 ms), so it is left alone by default.
     """
 
     face_ratio: float = LOD_SCENE
@@ -50,7 +52,7 @@ class WorkbenchCfg:
     cursor_period_s: float = 0.5
     select_after_draw_s: float = 0.25
     closed_loop_processes: bool = True
-    switch_interval_s: float | None = 0.001
+    switch_interval_s: float | None = None
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]
