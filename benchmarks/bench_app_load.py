@@ -287,12 +287,7 @@ def _user(ctx: Any, wb: Any) -> tuple[Any, Any, Any]:
         raise TimeoutError("a wire user did not connect in 120 s")
     if (msg := conn.recv()) != "connected":
         raise RuntimeError(f"a wire user failed to connect: {msg}")
-    deadline = time.monotonic() + 60.0
-    while not (new := set(wb.sessions) - before):
-        if time.monotonic() > deadline:
-            raise TimeoutError("no session for a connected wire user")
-        time.sleep(0.02)
-    return proc, conn, wb.sessions[new.pop()]
+    return proc, conn, wb.new_session(before)
 
 
 def _edit_plan(tab: Any, episode: int, rounds: int, reps: int, think_s: float) -> dict[str, Any]:

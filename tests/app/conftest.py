@@ -3,7 +3,6 @@ workbench with the shipped demo data, and tabs opened as headless viser clients.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -39,13 +38,7 @@ def open_tab(workbench: Any) -> Iterator[Callable[[], Any]]:
     def open_one() -> Any:
         before = set(workbench.sessions)
         tabs.append(HeadlessClient(workbench.server.get_port()))
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline:
-            new = set(workbench.sessions) - before
-            if new:
-                return workbench.sessions[new.pop()]
-            time.sleep(0.05)
-        raise TimeoutError("no session for the new tab")
+        return workbench.new_session(before)
 
     yield open_one
     for tab in tabs:

@@ -4,7 +4,6 @@ buttons and fields answer with the library's counts, and two users' tabs keep th
 from __future__ import annotations
 
 import dataclasses
-import time
 from typing import Any
 
 import pytest
@@ -18,12 +17,9 @@ from ambit_lab.viz.workbench import survivors
 def _connect(workbench: Any) -> tuple[WireClient, Any]:
     before = set(workbench.sessions)
     client = WireClient(workbench.server.get_port())
-    deadline = time.monotonic() + 60.0
-    while not (new := set(workbench.sessions) - before):
-        assert time.monotonic() < deadline, "no session for the wire client"
-        time.sleep(0.05)
+    tab = workbench.new_session(before)
     client.wait_for_text("no constraints: survive:", 60.0)
-    return client, workbench.sessions[new.pop()]
+    return client, tab
 
 
 def test_add_and_resize_a_box_over_the_wire(workbench: Any) -> None:

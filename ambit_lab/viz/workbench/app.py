@@ -4,6 +4,7 @@ tab, sharing the data (:class:`~ambit_lab.viz.workbench_data.WorkbenchData`), no
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +34,20 @@ class Workbench:
     loops: LoopProcesses | None = None
     sessions: dict[int, Tab] = field(default_factory=dict)
     on_session: list[Callable[[Tab], None]] = field(default_factory=list)
+
+    def new_session(self, before: set[int], timeout_s: float = 60.0) -> Tab:
+        """The tab of a client that connected after ``before`` (a copy of :attr:`sessions`'
+        keys taken before it connected), once the server has made it.
+
+        Raises:
+            TimeoutError: no new tab within ``timeout_s``.
+        """
+        deadline = time.monotonic() + timeout_s
+        while not (new := set(self.sessions) - before):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no new tab within {timeout_s} s")
+            time.sleep(0.02)
+        return self.sessions[new.pop()]
 
     def close(self) -> None:
         """Close every tab and stop the closed-loop workers (the server is the caller's)."""

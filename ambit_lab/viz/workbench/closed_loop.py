@@ -16,6 +16,7 @@ errors beside ours.
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
@@ -25,16 +26,15 @@ import numpy as np
 
 from ambit_lab.control.simulation import StepHook
 from ambit_lab.control.tolerance import TOLERANCE_NAMES
-from ambit_lab.control.track import frozen_body_t_sat_s
 from ambit_lab.model import Robot
 from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.latency import LatencyCfg
-from ambit_lab.planner.methods import MethodCfg, run_method
+from ambit_lab.planner.methods import MethodCfg
 from ambit_lab.tasks import Task
 from ambit_lab.viz.playback import Execution
 from ambit_lab.viz.task_draw import GhostRobots
 from ambit_lab.viz.workbench.jobs import JobCancelledError
-from ambit_lab.viz.workbench.loop_process import LoopWorker
+from ambit_lab.viz.workbench.loop_process import InThread, Runner
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -107,15 +107,12 @@ def run_outcome(
     cfg: MethodCfg,
     t_sat_s: float,
     on_step: StepHook | None = None,
-    worker: LoopWorker | None = None,
+    runner: Runner | None = None,
 ) -> MethodOutcome:
-    """Run one method on ``task`` (full dynamics; in ``worker``'s process if given, else on
-    the calling thread) and collect its figures."""
+    """Run one method on ``task`` (full dynamics; through ``runner``, e.g. a worker process,
+    default: on the calling thread) and collect its figures."""
     t0 = time.perf_counter()
-    if worker is not None:
-        rec, s = worker.run(task, cfg, t_sat_s, on_step)
-    else:
-        rec, s = run_method(robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
+    rec, s = (runner or InThread(robot)).run(task, cfg, t_sat_s, on_step)
     label = LABELS.get(cfg.method, cfg.method)
     return MethodOutcome(
         method=cfg.method,
@@ -227,14 +224,12 @@ class ClosedLoopPanel:
         """The job: t_sat once, ours, then B1 (each cancellable at every control step), in a
         worker process of the server's when it has them (``Tab.loops``)."""
         loops = self.tab.loops
-        if loops is None:
-            self._run_in(None, task, ckpt, k, seed, cs)
-            return
-        with loops.worker() as w:
-            self._run_in(w, task, ckpt, k, seed, cs)
+        local = nullcontext(InThread(self.tab.data.robot))
+        with loops.worker() if loops is not None else local as runner:
+            self._run_in(runner, task, ckpt, k, seed, cs)
 
     def _run_in(
-        self, w: LoopWorker | None, task: Task, ckpt: str, k: int, seed: int, cs: ConstraintSet
+        self, w: Runner, task: Task, ckpt: str, k: int, seed: int, cs: ConstraintSet
     ) -> None:
         tab, cl, heavy = self.tab, self.state, self.tab.heavy
         robot = tab.data.robot
@@ -246,7 +241,7 @@ class ClosedLoopPanel:
 
         try:
             status("running ours")
-            t_sat = w.t_sat_s(task) if w is not None else float(frozen_body_t_sat_s(robot, task)[0])
+            t_sat = w.t_sat_s(task)
             heavy.check()
             cfg = method_cfg("ambit", ckpt=ckpt, k=k, seed=seed, constraints=cs)
             ours = run_outcome(robot, task, cfg, t_sat, heavy.stage(0.0, OURS_SHARE), w)

@@ -6,6 +6,9 @@ interpreter's thread switches. :class:`LoopProcesses` runs each closed loop in a
 of its own (spawned once, then reused: importing the stack and loading the robot takes 5-10 s),
 streaming the progress back and taking a Cancel to the child.
 
+:class:`InThread` runs the same two calls on the calling thread (a workbench without workers,
+and the worker's own loop).
+
 A worker serves requests on a pipe: ``("t_sat", task)`` and ``("run", task, cfg, t_sat_s)``;
 it answers ``("step", done, total)`` (at most every :data:`STEP_EVERY_S`), then ``("ok",
 result)``, ``("cancelled",)`` or ``("error", text)``. The parent answers a step with
@@ -22,7 +25,9 @@ from contextlib import contextmanager, suppress
 from typing import Any
 
 from ambit_lab.control.simulation import StepHook
-from ambit_lab.planner.methods import MethodCfg
+from ambit_lab.control.track import frozen_body_t_sat_s
+from ambit_lab.model import Robot
+from ambit_lab.planner.methods import MethodCfg, run_method
 from ambit_lab.tasks import Task
 
 STEP_EVERY_S = 0.1  # a worker reports progress at most this often [s]
@@ -33,13 +38,32 @@ class _CancelledError(Exception):
     """Raised in a worker's step hook when the parent sent "cancel"."""
 
 
+class InThread:
+    """The closed-loop calls of :class:`LoopWorker`, run on the calling thread for ``robot``."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+
+    def __repr__(self) -> str:
+        return f"InThread({self.robot.name!r})"
+
+    def t_sat_s(self, task: Task) -> float:
+        """The task's frozen-body t_sat [s]
+        (:func:`~ambit_lab.control.track.frozen_body_t_sat_s`)."""
+        return float(frozen_body_t_sat_s(self.robot, task)[0])
+
+    def run(
+        self, task: Task, cfg: MethodCfg, t_sat_s: float, on_step: StepHook | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """:func:`~ambit_lab.planner.methods.run_method`: (record, summary)."""
+        return run_method(self.robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
+
+
 def _serve(conn: Any, robot_name: str) -> None:
     """A worker's loop (the child process): load the robot once, then serve requests."""
-    from ambit_lab.control.track import frozen_body_t_sat_s
     from ambit_lab.model.robot import shared_robot
-    from ambit_lab.planner.methods import run_method
 
-    robot = shared_robot(robot_name)
+    runner = InThread(shared_robot(robot_name))
     conn.send(("ready",))
     while True:
         try:
@@ -61,10 +85,10 @@ def _serve(conn: Any, robot_name: str) -> None:
 
         try:
             if req[0] == "t_sat":
-                out: Any = float(frozen_body_t_sat_s(robot, req[1])[0])
+                out: Any = runner.t_sat_s(req[1])
             else:
                 _, task, cfg, t_sat_s = req
-                out = run_method(robot, task, cfg, t_sat_s=t_sat_s, on_step=hook)
+                out = runner.run(task, cfg, t_sat_s, hook)
             conn.send(("ok", out))
         except _CancelledError:
             conn.send(("cancelled",))
@@ -189,4 +213,7 @@ class LoopProcesses:
             w.close()
 
 
-__all__ = ["LoopProcesses", "LoopWorker"]
+Runner = InThread | LoopWorker  # where a closed loop runs
+
+
+__all__ = ["InThread", "LoopProcesses", "LoopWorker", "Runner"]
