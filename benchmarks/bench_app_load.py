@@ -322,11 +322,12 @@ def run_wire(
     switch_s: float | None,
     think_s: float,
     loop_processes: bool,
+    gc_freeze: bool = True,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
     ctx = mp.get_context("spawn")
-    cfg = {"face_ratio": face_ratio, "switch_interval_s": switch_s}
+    cfg = {"face_ratio": face_ratio, "switch_interval_s": switch_s, "gc_freeze": gc_freeze}
     with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
         if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
             with wb.loops.worker():
@@ -343,6 +344,9 @@ def run_wire(
         _log("six users connected")
         editors = zip(users[:5], EDITOR_EPISODES, strict=True)
         plans = [_edit_plan(t, ep, rounds, reps, think_s) for (_, _, t), ep in editors]
+        for _, _, t in users[:5]:  # a page shows its episode (fan, figures) before its user edits
+            if not t.wait_idle(60.0):
+                raise TimeoutError("a tab did not finish drawing its episode in 60 s")
         _, loop_conn, loop_tab = users[5]
         first = loop_tab.state.closed_loop.runs + 1
         loop_conn.send({"kind": "closed_loop", "first_run": first, "think_s": think_s})
@@ -452,6 +456,7 @@ def main(
     switch_interval_s: float | None = None,
     think_s: float = wire_users.THINK_S,
     closed_loop_processes: bool = True,
+    gc_freeze: bool = True,
     out: Path | None = None,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
@@ -460,7 +465,9 @@ def main(
     vp = _viewport(viewport)
     t_start = time.perf_counter()
     if mode == "wire":
-        r = run_wire(reps, rounds, face_ratio, switch_interval_s, think_s, closed_loop_processes)
+        r = run_wire(
+            reps, rounds, face_ratio, switch_interval_s, think_s, closed_loop_processes, gc_freeze
+        )
     else:
         r = run_browser(reps, rounds, vp, face_ratio)
     single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
@@ -505,6 +512,7 @@ def main(
             "viewport": vp if mode == "browser" else None,
             "think_s": think_s if mode == "wire" else None,
             "closed_loop_processes": closed_loop_processes,
+            "gc_freeze": gc_freeze,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),
             "cpus": os.cpu_count(),

@@ -21,7 +21,8 @@ from ambit_lab.planner.fan import (
     tolerance_index,
     violation_segments,
 )
-from ambit_lab.viz.lines import simplify_polyline
+from ambit_lab.viz.lines import simplify_polylines
+from ambit_lab.viz.scene_props import set_props
 
 VALID_RGB = (40, 170, 80)  # valid at the chosen tolerance
 INVALID_RGB = (230, 130, 40)  # executed, but not valid at the chosen tolerance
@@ -212,10 +213,10 @@ class FanView:
         del self.tubes[k_new:]
         self._p = p_world_pelvis
         scene = self.api.scene
+        keep = simplify_polylines(p_world_pelvis, CURVE_TOL_M)  # (K, N) all curves at once
         with self.api.atomic():
             for k in range(k_new):
-                p = p_world_pelvis[k]
-                v, f = tube_mesh(p[simplify_polyline(p, CURVE_TOL_M)], self.radius_m, self.sides)
+                v, f = tube_mesh(p_world_pelvis[k, keep[k]], self.radius_m, self.sides)
                 if k < len(self.tubes):
                     self.tubes[k].vertices = v  # (float32, as tube_mesh returns them)
                     self.tubes[k].faces = f.astype(np.uint32)
@@ -243,11 +244,9 @@ class FanView:
         if len(rgb) != len(self.tubes):
             raise ValueError(f"restyle: {len(rgb)} colours for {len(self.tubes)} curves")
         with self.api.atomic():
-            for k, tube in enumerate(self.tubes):
-                if not np.array_equal(rgb[k], self._rgb[k]):
-                    tube.color = (int(rgb[k, 0]), int(rgb[k, 1]), int(rgb[k, 2]))
-                if opacity[k] != self._opacity[k]:
-                    tube.opacity = float(opacity[k])
+            for k in np.flatnonzero(np.any(rgb != self._rgb, axis=1) | (opacity != self._opacity)):
+                c = rgb[k].tolist()
+                set_props(self.tubes[k], color=(c[0], c[1], c[2]), opacity=float(opacity[k]))
             self._draw_violations(violating)
         self._rgb = rgb.copy()
         self._opacity = opacity.copy()

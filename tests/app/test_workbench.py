@@ -3,9 +3,11 @@ shipped demo data: refiltering, per-tab state, the state file, responsiveness.""
 
 from __future__ import annotations
 
+import gc
 import math
 import re
 import time
+import weakref
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -21,6 +23,7 @@ from ambit_lab.planner import (
     WaistRange,
 )
 from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
+from ambit_lab.viz.headless_client import HeadlessClient
 from ambit_lab.viz.workbench_state import StateError, WorkbenchState
 
 
@@ -102,6 +105,26 @@ def test_two_tabs_keep_separate_state(open_tab: Callable[[], Any]) -> None:
     assert a.state.counts is not b.state.counts and a.state.counts != b.state.counts
 
 
+def test_tabs_are_frozen_out_of_full_collections_and_collected_when_closed(
+    workbench: Any,
+) -> None:
+    """The served workbench's objects sit in the collector's permanent generation (full
+    collections under load took 40-230 ms of the GIL); a tab that closes is still collected."""
+    before = set(workbench.sessions)
+    client = HeadlessClient(workbench.server.get_port())
+    tab = workbench.new_session(before)
+    assert tab.wait_idle()
+    assert gc.get_freeze_count() > 0
+    gone = weakref.ref(tab)
+    del tab
+    client.close()
+    deadline = time.monotonic() + 30.0
+    while (gone() is not None or not gc.get_freeze_count()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert gone() is None, "a closed tab stayed in memory"
+    assert gc.get_freeze_count() > 0  # frozen again after the collection
+
+
 def test_clicking_a_curve_selects_its_candidate(open_tab: Callable[[], Any]) -> None:
     """A click on candidate 7's tube (its scene callback) selects candidate 7: the state, the
     candidate dropdown and the execution shown."""
@@ -155,7 +178,7 @@ def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
     """Moving the keep-out box back and forth across a 41-candidate fan (each edit strikes out
     or restores many curves) refilters, answers in the GUI and has sent the redrawn fan (the
     painter's batch, which waits 60 ms for the GUI's answer to go first) in a median of under
-    80 ms past that wait."""
+    40 ms past that wait."""
     s = open_tab()
     s.load_episode(0)
     assert len(s.fan) == 41
@@ -180,9 +203,10 @@ def test_refilter_and_redraw_under_100_ms(open_tab: Callable[[], Any]) -> None:
         f"{answer_ms:.2f} ms) over 20 edits"
     )
     assert len(counts) == 2  # the edits did change the fan
-    # the painter's own work, past its fixed wait for the GUI's answer (60 ms): 35-55 ms here
-    # alone, 55 ms in a full CI run (the redraw took 200 ms and more before the painter)
-    assert median_ms - 1e3 * s.cfg.scene_delay_s < 80.0
+    # the painter's own work, past its fixed wait for the GUI's answer (60 ms): 10-11 ms here
+    # alone since the restyle sends one message per curve (35-55 ms before; the redraw took
+    # 200 ms and more before the painter)
+    assert median_ms - 1e3 * s.cfg.scene_delay_s < 40.0
     assert math.isfinite(s.state.last_refilter_s)
 
 

@@ -2,21 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
-import pytest
 import viser
 
 from ambit_lab.viz.fan import CURVE_TOL_M, FanView, tube_mesh, violation_mesh
 from ambit_lab.viz.lines import simplify_polyline
-
-
-@pytest.fixture
-def server() -> Iterator[viser.ViserServer]:
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
 
 
 def _curves(k: int, seed: int) -> np.ndarray:

@@ -3,25 +3,19 @@ robot's hand frames drawn as one line node that follows the hands."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import mujoco
 import numpy as np
-import pytest
 import viser
 
 from ambit_lab.model import Robot
 from ambit_lab.viz import ViserRobot
-from ambit_lab.viz.lines import AXIS_RGB, axes_segments, polyline_segments, simplify_polyline
-
-
-@pytest.fixture
-def server() -> Iterator[viser.ViserServer]:
-    srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    try:
-        yield srv
-    finally:
-        srv.stop()
+from ambit_lab.viz.lines import (
+    AXIS_RGB,
+    axes_segments,
+    polyline_segments,
+    simplify_polyline,
+    simplify_polylines,
+)
 
 
 def _distance_to_polyline(q: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -45,6 +39,44 @@ def test_simplified_polyline_stays_within_tolerance() -> None:
     line = np.column_stack([t, 2 * t, -t])
     np.testing.assert_array_equal(simplify_polyline(line, 1e-6), [0, len(t) - 1])
     assert polyline_segments(p[keep]).shape == (len(keep) - 1, 2, 3)
+
+
+def _rdp_recursive(p: np.ndarray, tol: float, i: int, j: int, keep: np.ndarray) -> None:
+    """Textbook Ramer-Douglas-Peucker on p[i..j] (split at the first farthest point)."""
+    if j <= i + 1:
+        return
+    ab = p[j] - p[i]
+    q = p[i + 1 : j] - p[i]
+    L2 = float(ab @ ab)
+    t = np.zeros(len(q)) if L2 < 1e-18 else np.clip(q @ ab / L2, 0.0, 1.0)
+    d = np.linalg.norm(q - t[:, None] * ab, axis=1)
+    k = int(np.argmax(d))
+    if d[k] > tol:
+        keep[i + 1 + k] = True
+        _rdp_recursive(p, tol, i, i + 1 + k, keep)
+        _rdp_recursive(p, tol, i + 1 + k, j, keep)
+
+
+def test_batched_simplification_keeps_the_recursive_points() -> None:
+    """All curves at once keep exactly the points the recursive algorithm keeps, curve by curve:
+    smooth curves, noisy ones, a curve that stops moving halfway (zero-length chords) and a
+    straight line."""
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 83)[None, :, None]
+    smooth = 0.04 * np.sin(rng.uniform(1, 6, (6, 1, 3)) * t + rng.uniform(0, 3, (6, 1, 3)))
+    noisy = np.cumsum(rng.normal(0.0, 1e-3, (6, 83, 3)), axis=1)
+    stops = smooth[:2].copy()
+    stops[:, 40:] = stops[:, 40:41]
+    line = np.broadcast_to(t * np.array([1.0, 2.0, -1.0]), (1, 83, 3))
+    curves = np.concatenate([smooth, noisy, stops, line])  # (15, 83, 3)
+    got = simplify_polylines(curves, 5e-4)
+    for k, p in enumerate(curves):
+        ref = np.zeros(len(p), dtype=bool)
+        ref[[0, -1]] = True
+        _rdp_recursive(p, 5e-4, 0, len(p) - 1, ref)
+        np.testing.assert_array_equal(got[k], ref, err_msg=f"curve {k}")
+    assert got[-1].sum() == 2  # the straight line keeps its ends only
+    assert got[:6].sum(axis=1).min() > 2 and got[:6].sum(axis=1).max() < 83 // 2
 
 
 def test_axes_segments_point_along_the_frame_columns() -> None:

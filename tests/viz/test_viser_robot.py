@@ -3,24 +3,13 @@
 from __future__ import annotations
 
 import socket
-from collections.abc import Iterator
 
 import mujoco
 import numpy as np
-import pytest
 import viser
 
 from ambit_lab.model import Robot
 from ambit_lab.viz import ViserRobot, body_meshes
-
-
-@pytest.fixture
-def server() -> Iterator[viser.ViserServer]:
-    srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    try:
-        yield srv
-    finally:
-        srv.stop()
 
 
 def _port_is_free(port: int) -> bool:

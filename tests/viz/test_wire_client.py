@@ -11,13 +11,6 @@ import viser
 from ambit_lab.viz.wire_client import WireClient, decode_window
 
 
-@pytest.fixture
-def server() -> Any:
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
-
-
 def test_click_and_value_reach_the_server_and_the_answer_arrives(server: viser.ViserServer) -> None:
     md = server.gui.add_markdown("clicks: 0")
     button = server.gui.add_button("Ping")

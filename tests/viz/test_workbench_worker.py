@@ -4,21 +4,10 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterator
 
-import pytest
 import viser
 
 from ambit_lab.viz.workbench.worker import KeyedWorker, ScenePainter
-
-
-@pytest.fixture
-def server() -> Iterator[viser.ViserServer]:
-    srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    try:
-        yield srv
-    finally:
-        srv.stop()
 
 
 def test_latest_work_per_key_in_order() -> None:

@@ -3,7 +3,9 @@ tab, sharing the data (:class:`~ambit_lab.viz.workbench_data.WorkbenchData`), no
 
 from __future__ import annotations
 
+import gc
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -16,6 +18,8 @@ from ambit_lab.viz.workbench.config import WorkbenchCfg
 from ambit_lab.viz.workbench.loop_process import LoopProcesses
 from ambit_lab.viz.workbench.tab import Tab
 from ambit_lab.viz.workbench_data import WorkbenchData
+
+GC_AFTER_CLOSE_S = 1.0  # a closed tab's objects are collected this long after it closed [s]
 
 
 @dataclass
@@ -75,6 +79,8 @@ def setup(
     def _(client: viser.ClientHandle) -> None:
         tab = Tab(client, wb.data, cfg, wb.loops)
         wb.sessions[client.client_id] = tab
+        if cfg.gc_freeze:
+            gc.freeze()  # the new tab's long-lived objects too (no collection: no pause)
         for cb in wb.on_session:
             cb(tab)
 
@@ -83,8 +89,30 @@ def setup(
         tab = wb.sessions.pop(client.client_id, None)
         if tab is not None:
             tab.close()
+            if cfg.gc_freeze:  # collect the closed tab once viser has let go of its client
+                timer = threading.Timer(GC_AFTER_CLOSE_S, freeze_heap, kwargs={"unfreeze": True})
+                timer.daemon = True
+                timer.start()
 
+    if cfg.gc_freeze:
+        freeze_heap()
     return wb
 
 
-__all__ = ["Workbench", "setup"]
+def freeze_heap(unfreeze: bool = False) -> None:
+    """Collect, then move every object alive to the garbage collector's permanent generation
+    (``gc.freeze``), so later full collections do not traverse them (``unfreeze``: first give
+    the frozen objects back, so that garbage among them is collected too).
+
+    Why: a served workbench holds the data, the models and each tab's scene and figures; a
+    full (generation 2) collection of all that took 40-230 ms of the GIL at random moments
+    (measured during the load check), which was most of the edits answered later than twice
+    their single-tab time. Frozen, the collector only walks what was allocated since.
+    """
+    if unfreeze:
+        gc.unfreeze()
+    gc.collect()
+    gc.freeze()
+
+
+__all__ = ["Workbench", "freeze_heap", "setup"]

@@ -32,6 +32,10 @@ class WorkbenchCfg:
         select_after_draw_s: after "Sample", the selector's verification starts this long
             after the curves were sent [s]: started at once, its MuJoCo rollouts took the GIL
             and the second core while the curves were sent (200 ms instead of 10) and drawn.
+            0.6 s, not 0.25: without a GPU the browser shows the curves two frames of about
+            250 ms after they arrive, and a selection sent sooner (its restyle and the
+            coordinate plot's ``Plotly.react``, 250-400 ms of script) landed inside those
+            frames: "Sample" was answered in a median of 880 ms at 0.25 s, 580-600 at 0.6 s.
         closed_loop_processes: closed loops run in worker processes
             (:mod:`~ambit_lab.viz.workbench.loop_process`), off the server's GIL, so one tab's
             run does not slow the other tabs' answers; False: on the tab's job thread.
@@ -41,6 +45,11 @@ class WorkbenchCfg:
             work holds the GIL, each hand-over waits up to one interval (5 ms by default).
             Measured by the load check: 1 ms made "Add keep-out box" under load slower
             (median 38-70 ms against 7-23 ms at 5 ms), so it is left alone by default.
+        gc_freeze: the objects alive once the data is loaded, and once each tab is made, are
+            moved to the collector's permanent generation
+            (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
+            40-230 ms of the GIL at random moments under load; a closed tab's are collected
+            when it closes.
     """
 
     face_ratio: float = LOD_SCENE
@@ -50,9 +59,10 @@ class WorkbenchCfg:
     ckpt: Path = DEFAULT_CKPT
     k: int = 16
     cursor_period_s: float = 0.5
-    select_after_draw_s: float = 0.25
+    select_after_draw_s: float = 0.6
     closed_loop_processes: bool = True
     switch_interval_s: float | None = None
+    gc_freeze: bool = True
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]

@@ -34,6 +34,10 @@ TORSO_RGB = (200, 60, 200)
 #: measurable per frame, while the same curves as one line-segment node (1856 fat-line
 #: segments) added about 75 ms to every frame.
 SAMPLE_RADIUS_M = 0.0018  # [m]
+#: Constraint shapes are drawn in a toon material: the keep-out box, translucent and in front of
+#: the pelvis, covers much of the default view, and in viser's default ``standard`` material it
+#: added about 130 ms to every software-WebGL frame (toon3: about 15 ms).
+SHAPE_MATERIAL = "toon3"
 
 
 #: The default view: from the front right, a little above, on the pelvis region (where the fan
@@ -328,6 +332,7 @@ class TabScene:
                         dimensions=size,
                         opacity=0.25,
                         wxyz=wxyz_yaw(c.yaw_deg),
+                        material=SHAPE_MATERIAL,
                         cast_shadow=False,
                         receive_shadow=False,
                     )
@@ -349,6 +354,7 @@ class TabScene:
                         dimensions=(0.8, 0.8, 0.004),
                         opacity=0.3,
                         position=position,
+                        material=SHAPE_MATERIAL,
                         cast_shadow=False,
                         receive_shadow=False,
                     )
