@@ -3,6 +3,7 @@ tab, sharing the data (:class:`~ambit_lab.viz.workbench_data.WorkbenchData`), no
 
 from __future__ import annotations
 
+import atexit
 import gc
 import sys
 import threading
@@ -113,6 +114,12 @@ def freeze_heap(unfreeze: bool = False) -> None:
         gc.unfreeze()
     gc.collect()
     gc.freeze()
+    if not _unfreeze_at_exit:  # so that the interpreter's last collection frees them
+        atexit.register(gc.unfreeze)
+        _unfreeze_at_exit.append(True)
+
+
+_unfreeze_at_exit: list[bool] = []
 
 
 __all__ = ["Workbench", "freeze_heap", "setup"]
