@@ -188,6 +188,7 @@ def test_hardware_log_opens_and_replays(
     plots keep theirs); play advances; closing returns to the task."""
     path, log = sim_log
     s = open_tab()
+    assert s.wait_idle(60.0)  # the tab's first episode loaded (a load resets its clock to 0)
     task_T = s.state.duration_s
     s.seek(1.0)
     s.hwlog.open(str(path), str(COMMAND))
