@@ -28,9 +28,9 @@ def simplify_polylines(points: np.ndarray, tol_m: float) -> np.ndarray:
 
     The same points as the recursive algorithm (each interval splits at its first farthest
     point while that is farther than ``tol_m`` from the chord), computed one recursion level at
-    a time for every open interval of every curve together: about 1 ms for 16 curves of 83
-    samples, against 4 ms per curve for a Python recursion (no kept library does batched 3-D
-    RDP; ``simplification`` and shapely work in 2-D).
+    a time for every open interval of every curve together: 7 ms for 16 smooth curves of 83
+    samples against 33 ms for the recursion one curve at a time, measured on two busy cores
+    (no kept library does batched 3-D RDP; ``simplification`` and shapely work in 2-D).
     """
     p = np.asarray(points, dtype=float)
     k_n, n = p.shape[:2]

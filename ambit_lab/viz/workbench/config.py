@@ -49,7 +49,7 @@ class WorkbenchCfg:
             moved to the collector's permanent generation
             (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
             40-230 ms of the GIL at random moments under load; a closed tab's are collected
-            when it closes.
+            1 s after it closes (one full collection, 0.6-0.8 s, then).
     """
 
     face_ratio: float = LOD_SCENE
