@@ -27,7 +27,8 @@ library's count for its own constraints, the tabs' states differ where their edi
 episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
-[--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]``;
+[--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
+[--loop-nice N]``;
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -54,6 +55,7 @@ from ambit_lab.planner.fan import default_keep_out_box
 from ambit_lab.provenance import RESULTS, write_json_with_provenance
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text_js
 from ambit_lab.viz.workbench import survivors
+from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
 OUT = {
     "browser": RESULTS / "app" / "bench_load.json",
@@ -323,11 +325,17 @@ def run_wire(
     think_s: float,
     loop_processes: bool,
     gc_freeze: bool = True,
+    loop_nice: int | None = None,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
     ctx = mp.get_context("spawn")
-    cfg = {"face_ratio": face_ratio, "switch_interval_s": switch_s, "gc_freeze": gc_freeze}
+    cfg = {
+        "face_ratio": face_ratio,
+        "switch_interval_s": switch_s,
+        "gc_freeze": gc_freeze,
+        "loop_nice": loop_nice,
+    }
     with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
         if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
             with wb.loops.worker():
@@ -457,6 +465,7 @@ def main(
     think_s: float = wire_users.THINK_S,
     closed_loop_processes: bool = True,
     gc_freeze: bool = True,
+    loop_nice: int | None = None,
     out: Path | None = None,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
@@ -466,7 +475,14 @@ def main(
     t_start = time.perf_counter()
     if mode == "wire":
         r = run_wire(
-            reps, rounds, face_ratio, switch_interval_s, think_s, closed_loop_processes, gc_freeze
+            reps,
+            rounds,
+            face_ratio,
+            switch_interval_s,
+            think_s,
+            closed_loop_processes,
+            gc_freeze,
+            loop_nice,
         )
     else:
         r = run_browser(reps, rounds, vp, face_ratio)
@@ -513,6 +529,7 @@ def main(
             "think_s": think_s if mode == "wire" else None,
             "closed_loop_processes": closed_loop_processes,
             "gc_freeze": gc_freeze,
+            "loop_nice": WORKER_NICE if loop_nice is None else loop_nice,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),
             "cpus": os.cpu_count(),

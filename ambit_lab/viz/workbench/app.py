@@ -72,7 +72,7 @@ def setup(
     cfg = cfg or WorkbenchCfg()
     if cfg.switch_interval_s is not None:
         sys.setswitchinterval(cfg.switch_interval_s)
-    loops = LoopProcesses(robot.name) if cfg.closed_loop_processes else None
+    loops = LoopProcesses(robot.name, cfg.loop_nice) if cfg.closed_loop_processes else None
     wb = Workbench(server, WorkbenchData(robot, data), cfg, loops)
     server.gui.configure_theme(control_width="large")
 

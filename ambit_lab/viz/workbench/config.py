@@ -8,6 +8,7 @@ from typing import Literal
 
 from ambit_lab.provenance import REPO
 from ambit_lab.viz.mesh_lod import LOD_SCENE
+from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
 DEFAULT_CKPT = REPO / "data" / "models" / "r1_cvae.pt"  # the shipped R1 CVAE
 
@@ -39,6 +40,8 @@ class WorkbenchCfg:
         closed_loop_processes: closed loops run in worker processes
             (:mod:`~ambit_lab.viz.workbench.loop_process`), off the server's GIL, so one tab's
             run does not slow the other tabs' answers; False: on the tab's job thread.
+        loop_nice: the closed-loop workers' niceness above the server's (``os.nice``
+            increment; 0: the same priority).
         switch_interval_s: the interpreter's thread switch interval while serving [s]
             (``sys.setswitchinterval``; None: leave it). An answer passes through several
             threads (the websocket loop, the callback, the send); while other tabs' scene
@@ -61,6 +64,7 @@ class WorkbenchCfg:
     cursor_period_s: float = 0.5
     select_after_draw_s: float = 0.6
     closed_loop_processes: bool = True
+    loop_nice: int = WORKER_NICE
     switch_interval_s: float | None = None
     gc_freeze: bool = True
 

@@ -4,7 +4,9 @@ A closed loop (ours and B1 in full dynamics, about 2-20 s of CPU) run on a tab's
 holds the server's GIL most of the time: every other tab's answer then waits for the
 interpreter's thread switches. :class:`LoopProcesses` runs each closed loop in a worker process
 of its own (spawned once, then reused: importing the stack and loading the robot takes 5-10 s),
-streaming the progress back and taking a Cancel to the child.
+streaming the progress back and taking a Cancel to the child. The workers run at a lower
+priority than the server (``nice``): a closed loop is batch work, and on a machine with fewer
+cores than busy processes the scheduler then gives the tabs' answers the core first.
 
 :class:`InThread` runs the same two calls on the calling thread (a workbench without workers,
 and the worker's own loop).
@@ -18,6 +20,7 @@ result)``, ``("cancelled",)`` or ``("error", text)``. The parent answers a step 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import threading
 import time
 from collections.abc import Iterator
@@ -32,6 +35,8 @@ from ambit_lab.tasks import Task
 
 STEP_EVERY_S = 0.1  # a worker reports progress at most this often [s]
 START_TIMEOUT_S = 120.0  # a new worker must be ready within this [s]
+#: A worker's niceness above the server's (``os.nice`` increment; 0: the same priority).
+WORKER_NICE = 10
 
 
 class _CancelledError(Exception):
@@ -59,9 +64,13 @@ class InThread:
         return run_method(self.robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
 
 
-def _serve(conn: Any, robot_name: str) -> None:
-    """A worker's loop (the child process): load the robot once, then serve requests."""
+def _serve(conn: Any, robot_name: str, nice: int = 0) -> None:
+    """A worker's loop (the child process): lower its priority by ``nice``, load the robot
+    once, then serve requests."""
     from ambit_lab.model.robot import shared_robot
+
+    if nice:
+        os.nice(nice)
 
     runner = InThread(shared_robot(robot_name))
     conn.send(("ready",))
@@ -98,13 +107,13 @@ def _serve(conn: Any, robot_name: str) -> None:
 
 class LoopWorker:
     """One worker process (spawned) for the robot ``robot_name``, serving one request at a
-    time."""
+    time, ``nice`` (an ``os.nice`` increment) below the server's priority."""
 
-    def __init__(self, robot_name: str) -> None:
+    def __init__(self, robot_name: str, nice: int = WORKER_NICE) -> None:
         ctx = mp.get_context("spawn")
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(
-            target=_serve, args=(child, robot_name), daemon=True, name="ambit-closed-loop"
+            target=_serve, args=(child, robot_name, nice), daemon=True, name="ambit-closed-loop"
         )
         self.proc.start()
         child.close()
@@ -167,10 +176,12 @@ class LoopProcesses:
     Args:
         robot_name: the robot the workers load (with its default scene options, as the
             workbench loads it).
+        nice: the workers' niceness above the server's (:data:`WORKER_NICE`).
     """
 
-    def __init__(self, robot_name: str) -> None:
+    def __init__(self, robot_name: str, nice: int = WORKER_NICE) -> None:
         self.robot_name = robot_name
+        self.nice = nice
         self._idle: list[LoopWorker] = []
         self._all: list[LoopWorker] = []
         self._lock = threading.Lock()
@@ -186,7 +197,7 @@ class LoopProcesses:
         with self._lock:
             w = self._idle.pop() if self._idle else None
         if w is None or not w.proc.is_alive():
-            w = LoopWorker(self.robot_name)
+            w = LoopWorker(self.robot_name, self.nice)
             with self._lock:
                 self._all.append(w)
         try:
@@ -216,4 +227,4 @@ class LoopProcesses:
 Runner = InThread | LoopWorker  # where a closed loop runs
 
 
-__all__ = ["InThread", "LoopProcesses", "LoopWorker", "Runner"]
+__all__ = ["WORKER_NICE", "InThread", "LoopProcesses", "LoopWorker", "Runner"]
