@@ -38,6 +38,7 @@ def test_worker_is_niced_and_answers_as_in_thread() -> None:
         loops.close()
 
 
+@pytest.mark.slow
 def test_worker_at_server_priority_when_nice_is_zero() -> None:
     loops = LoopProcesses("r1", nice=0)
     try:
