@@ -20,10 +20,9 @@ from typing import Any
 import tyro
 from bench_app_browser import VIEWPORT, median, serve_workbench
 
-from ambit_lab.provenance import RESULTS, write_json_with_provenance
+from ambit_lab.provenance import write_json_with_provenance
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, settle, wait_for_text_js
 
-OUT = RESULTS / "app" / "bench_frames.json"
 #: Animation-frame gaps longer than this [ms] are frames that rendered (an idle one is 17 ms).
 RENDER_GAP_MS = 25.0
 #: The 3-D canvas's size [px] (the largest canvas on the page).

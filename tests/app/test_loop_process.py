@@ -8,25 +8,13 @@ import os
 import pytest
 
 from ambit_lab.model import load_robot
-from ambit_lab.tasks import Task
-from ambit_lab.tasks.trajectory import HandTrajectory, Waypoint
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE, InThread, LoopProcesses
-
-
-def _reach() -> Task:
-    """Both hands 8 cm forward in 1.5 s, held for 1.5 s (T = 3 s)."""
-
-    def hand() -> HandTrajectory:
-        return HandTrajectory.from_waypoints(
-            [Waypoint(t_s=0.0), Waypoint(t_s=1.5, p_rel_m=(0.08, 0.0, 0.0), hold_s=1.5)]
-        )
-
-    return Task(family="forward_reach", duration_s=3.0, left=hand(), right=hand(), task_id="r")
+from tests.planner.conftest import reach_task
 
 
 @pytest.mark.slow
 def test_worker_is_niced_and_answers_as_in_thread() -> None:
-    task = _reach()
+    task = reach_task(dx_m=0.08, dz_m=0.0)
     loops = LoopProcesses("r1")
     try:
         with loops.worker() as w:
