@@ -325,7 +325,6 @@ def build_report(results: Path) -> str:
     e5_text, _ = _e5(results)
     g1_e0, _ = _e0(results, "g1", "g1")
     g1_e4, _ = _e4(results, "g1", "g1")
-    g1_e4_seeds, _ = _e4(results, "g1", "g1/e4_seeds3")
     g1_e3, g1_e3_d = _e3(results, "g1", "g1/e3")
     parts += ["## Claims", "", *_verdicts(e0, e1e2, e4, e3), ""]
     notes = results / "report_notes.md"
@@ -344,7 +343,6 @@ def build_report(results: Path) -> str:
         "",
         g1_e0,
         g1_e4,
-        g1_e4_seeds,
         g1_e3,
         *_h4_line(g1_e3_d, "G1"),
     ]
