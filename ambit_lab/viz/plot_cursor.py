@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
+import msgspec
 import plotly.graph_objects as go
 import viser
 from plotly.subplots import make_subplots
@@ -34,6 +35,19 @@ from plotly.subplots import make_subplots
 CURSOR_LINE = {"color": "rgba(20,20,20,0.75)", "width": 1.5}
 CURSOR_PERIOD_S = 0.25  # during playback the cursors move at most every 0.25 s (4 Hz) by default
 _XAXIS = re.compile(r"^xaxis(\d*)$")
+
+
+def _numpy_to_list(obj: Any) -> Any:
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    raise TypeError(f"a plotly figure holds a {type(obj).__name__}, which is not JSON")
+
+
+#: JSON of a figure's parts as bytes: msgspec's encoder, about 6 times faster than ``json.dumps``
+#: on the coordinate plot (72 kB: 0.6 ms against 3.6 ms), time that holds the GIL, and every
+#: tab's edit re-sends that figure. NaN goes out as ``null`` (what Plotly draws as a gap); numpy
+#: scalars and arrays as their ``tolist()``, as ``json.dumps`` would not.
+_ENCODE = msgspec.json.Encoder(enc_hook=_numpy_to_list).encode
 
 
 @lru_cache(maxsize=16)
@@ -147,7 +161,7 @@ class CursorPlot:
             if "datarevision" not in layout:
                 self._revision += 1
                 layout["datarevision"] = f"r{self._revision}"
-            self._data_json = json.dumps(d.get("data", []), separators=(",", ":"))
+            self._data_json = _ENCODE(d.get("data", [])).decode()
             self._layout = layout
             self._send()
             self.stats.figures += 1
@@ -170,7 +184,7 @@ class CursorPlot:
         if self._cursor_t is not None:
             shapes = [*layout.get("shapes", []), *cursor_shapes(layout, self._cursor_t)]
             layout["shapes"] = shapes
-        return f'{{"data":{self._data_json},"layout":{json.dumps(layout, separators=(",", ":"))}}}'
+        return f'{{"data":{self._data_json},"layout":{_ENCODE(layout).decode()}}}'
 
     def _send(self) -> None:
         # what viser's own ``figure`` setter does after ``figure.to_json()``: assign the JSON

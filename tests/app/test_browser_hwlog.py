@@ -106,6 +106,13 @@ def test_coordinates_and_hardware_log_in_chromium(
                 f"{stats.figure_ms:.1f} ms per full figure"
             )
             assert len(page.evaluate(js)["d"]) >= 8
+            # the page's CSS (gui.PAGE_CSS) reached the plot, which kept its size
+            contain, height = page.evaluate(
+                "() => { const g = Array.from(document.querySelectorAll('.js-plotly-plot'))"
+                ".find(e => e.data && e.data.length > 20);"
+                " return [getComputedStyle(g).contain, g.getBoundingClientRect().height]; }"
+            )
+            assert "paint" in contain and height > 200, (contain, height)
 
             # the panel's picker selects, as a click on a line would (viser sends no plot clicks)
             ok = np.flatnonzero(

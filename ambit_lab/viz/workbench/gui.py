@@ -33,6 +33,13 @@ if TYPE_CHECKING:
 
 RANDOM_NEW = "random new"
 NO_CANDIDATE = "(none)"
+#: The page's own CSS, sent once per tab as an HTML element (viser has no stylesheet API): each
+#: plotly plot gets its layout and paint contained and a compositing layer of its own. An answer
+#: that changes a text above a plot moves the plot; without this the browser repainted its SVG
+#: (the coordinate plot: about 600 paths). Headless Chromium, "Add keep-out box" / box edit,
+#: 24 answers each, interleaved in one page: median 74 / 76 ms plain, 65 / 67 with containment,
+#: 59 / 55 with containment and the layer.
+PAGE_CSS = "<style>.js-plotly-plot { contain: layout paint; will-change: transform; }</style>"
 
 
 def _set(handle: Any, value: Any) -> None:
@@ -205,6 +212,7 @@ class TabGui:
         g = api.gui
         st = tab.state
         g.add_markdown("**ambit-lab workbench**")
+        g.add_html(PAGE_CSS)
         self.job = JobGui(api, tab.cancel_job)  # the heavy job's progress bar and Cancel
         with g.add_folder("Task"):
             g.add_dropdown("robot", (tab.data.robot.name,), disabled=True)
