@@ -8,6 +8,7 @@ import json
 import time
 from collections.abc import Callable, Iterator
 
+import numpy as np
 import plotly.graph_objects as go
 import pytest
 import viser
@@ -54,6 +55,22 @@ def test_cursor_move_keeps_data_and_revision(server: viser.ViserServer) -> None:
     again = _sent(plot)
     assert again["layout"]["datarevision"] != first["layout"]["datarevision"]
     assert [s["x0"] for s in again["layout"]["shapes"] if s.get("name") == "cursor"] == [1.25] * 3
+
+
+def test_figure_dict_with_numpy_and_nan_is_sent_as_json(server: viser.ViserServer) -> None:
+    """A figure dict holding numpy scalars and arrays and a NaN reaches the browser as plain JSON
+    (what ``JSON.parse`` accepts): the numbers as numbers, the NaN as null (a gap)."""
+    plot = CursorPlot(server.gui.add_plotly(go.Figure()))
+    y = np.array([1.0, np.nan, 3.0])
+    plot.show(
+        {"data": [{"type": "scatter", "x": np.arange(3), "y": y, "opacity": np.float64(0.5)}]}
+    )
+    raw = plot.handle._plotly_json_str
+    assert "NaN" not in raw
+    (trace,) = json.loads(raw)["data"]
+    assert trace["x"] == [0, 1, 2] and trace["y"] == [1.0, None, 3.0] and trace["opacity"] == 0.5
+    with pytest.raises(TypeError, match="holds a complex"):
+        plot.show({"data": [{"x": [1j]}]})
 
 
 def test_time_cursor_throttles_playback_not_pauses(server: viser.ViserServer) -> None:
