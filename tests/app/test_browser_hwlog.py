@@ -22,15 +22,21 @@ from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, wait_for_text_js
 SHOTS = REPO / "results" / "app"
 COMMAND = REPO / "results" / "e5" / "commands" / "ep5_b1.json"
 
-#: The coordinate plot's graph div (the one with the most traces, dozens): its trace count and
-#: the SVG paths of its shapes (the cursors are drawn there).
-COORDS_JS = """() => {
-  const g = Array.from(document.querySelectorAll('.js-plotly-plot'))
-    .find(e => e.data && e.data.length > 20);
+#: The coordinate plot's graph div (the one with the most traces, dozens), as a JS expression.
+COORDS_DIV_JS = (
+    "Array.from(document.querySelectorAll('.js-plotly-plot'))"
+    ".find(e => e.data && e.data.length > 20)"
+)
+#: Its trace count and the SVG paths of its shapes (the cursors are drawn there).
+COORDS_JS = (
+    "() => { const g = "
+    + COORDS_DIV_JS
+    + """;
   if (!g) return null;
   return {n: g.data.length,
           d: Array.from(g.querySelectorAll('.shapelayer path')).map(p => p.getAttribute('d'))};
 }"""
+)
 
 
 #: The hardware log's graph div (its traces are named).
@@ -108,8 +114,7 @@ def test_coordinates_and_hardware_log_in_chromium(
             assert len(page.evaluate(js)["d"]) >= 8
             # the page's CSS (gui.PAGE_CSS) reached the plot, which kept its size
             contain, height = page.evaluate(
-                "() => { const g = Array.from(document.querySelectorAll('.js-plotly-plot'))"
-                ".find(e => e.data && e.data.length > 20);"
+                f"() => {{ const g = {COORDS_DIV_JS};"
                 " return [getComputedStyle(g).contain, g.getBoundingClientRect().height]; }"
             )
             assert "paint" in contain and height > 200, (contain, height)
