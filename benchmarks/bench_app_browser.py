@@ -3,8 +3,12 @@ and the page itself records when the frame showing the answer was rendered.
 
 Each time runs from the page's first input event of the action (the click or keystroke as the
 page receives it) until the frame that shows the answer's text has been rendered (a
-MutationObserver sees the text, then the next animation frame and a task queued from it:
-``ambit_lab.viz.browser.time_answer``). The JSON also keeps ``polled``: from the action's start
+MutationObserver sees the text; the end of the frame it landed in when viser applied it inside
+an animation frame, as it does a batch that touches the 3-D scene, else the end of the next
+frame: ``ambit_lab.viz.browser.time_answer``). ``next_frame`` keeps the measure used until
+session 11 (always the end of the next frame: one frame late, 150-250 ms here, for the text that
+comes with the sampled curves; the same for the GUI-only answers of the floor, add and edit).
+The JSON also keeps ``polled``: from the action's start
 until a poll every 16 ms saw the text, which adds Playwright's own steps (resolving and focusing
 a field: 40-55 ms) and whatever the page did after the answer's frame before the poll ran (the
 3-D redraw that follows: 200-300 ms per frame in software WebGL). Until session 5 the headline
@@ -17,7 +21,12 @@ In one run, each timed ``reps`` times (median reported):
 - ``add_box``: the workbench (R1, shipped demo data, first episode) from a click on "Add keep-out
   box" until the page shows the new "survive: N" count (the library's count for that box);
 - ``edit_box``: typing a new x size of that box in its field until the count changes;
-- ``sample``: a click on "Sample" until the page says the K samples are drawn.
+- ``sample``: a click on "Sample" until the page says the K samples are drawn;
+- ``sample_on_click``: the same with the draw made on the click, on a second workbench
+  (``WorkbenchCfg.sample_ahead`` off: the draw is not made ahead and sent hidden), the
+  reference for what drawing ahead saves (``--no-on-click`` skips it). Its curves arrive as
+  new geometry, which shows a frame after the text, so it is timed to the end of that frame
+  (``next_frame``).
 
 Each timed action starts from a settled page (no 3-D frame rendering: six short animation
 frames in a row). Goals (issue 14): add and edit at most twice the floor, sample at most the
@@ -53,12 +62,17 @@ from ambit_lab.viz.browser import (
     CHROMIUM_ARGS,
     Answer,
     center,
+    new_page,
     time_answer,
     wait_for_text_js,
 )
 from ambit_lab.viz.workbench import survivors
 
 OUT = RESULTS / "app" / "bench_browser.json"
+#: Actions whose answer is new geometry: viser mounts it in a React commit after the frame that
+#: drains its batch, so the curves show a frame after the text that came with them
+#: (``tests/app/test_browser_sample_frames.py`` records both); timed to the frame after.
+NEW_GEOMETRY = frozenset({"sample_on_click"})
 VIEWPORT = {"width": 1200, "height": 760}
 FLOOR_BUTTON = "Ping"
 
@@ -101,7 +115,7 @@ def median(xs: list[float]) -> float:
 def bench_floor(browser: Any, reps: int) -> list[Answer]:
     """Clicks on the bare app's button until its markdown shows the new count."""
     with _floor_app() as server:
-        page = browser.new_page(viewport=VIEWPORT)
+        page = new_page(browser, VIEWPORT)
         page.goto(f"http://127.0.0.1:{server.get_port()}")
         page.get_by_text("clicks: 0").wait_for(timeout=60_000)
         xy = center(page.get_by_role("button", name=FLOOR_BUTTON))
@@ -130,7 +144,7 @@ def open_tab(browser: Any, wb: Any, viewport: dict[str, int] = VIEWPORT) -> tupl
     """A new page on the workbench, loaded (counts shown, meshes drawn), and its tab (open one
     page at a time: the tab is the session that appeared)."""
     before = set(wb.sessions)
-    page = browser.new_page(viewport=viewport)
+    page = new_page(browser, viewport)
     page.goto(f"http://127.0.0.1:{wb.server.get_port()}")
     page.wait_for_function(wait_for_text_js("no constraints: survive:"), timeout=120_000)
     (key,) = set(wb.sessions) - before
@@ -183,6 +197,16 @@ def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[
     return {"add_box": add_ms, "edit_box": edit_ms}
 
 
+def time_sample(page: Any, tab: Any, reps: int) -> list[Answer]:
+    """Clicks on "Sample" until the page says the K samples of that click are drawn."""
+    k = tab.state.sample.k
+    xy = center(page.get_by_role("button", name="Sample"))
+    return [
+        time_answer(page, lambda: page.mouse.click(*xy), f"drawn: {k} samples (run {i + 1})")
+        for i in range(reps)
+    ]
+
+
 def bench_workbench(
     browser: Any, reps: int, face_ratio: float | None, shadows: bool, material: str | None
 ) -> dict[str, list[Answer]]:
@@ -191,18 +215,24 @@ def bench_workbench(
     with serve_workbench(face_ratio=face_ratio, shadows=shadows, material=material) as wb:
         page, tab = open_tab(browser, wb)
         out = time_edits(page, tab, reps)
-        sample_btn = page.get_by_role("button", name="Sample")
-        if sample_btn.count():
-            k = tab.state.sample.k
-            xy = center(sample_btn)
-            out["sample"] = [
-                time_answer(
-                    page,
-                    lambda: page.mouse.click(*xy),
-                    f"drawn: {k} samples (run {i + 1})",
-                )
-                for i in range(reps)
-            ]
+        if page.get_by_role("button", name="Sample").count():
+            out["sample"] = time_sample(page, tab, reps)
+        page.close()
+        return out
+
+
+def bench_sample_on_click(
+    browser: Any, reps: int, face_ratio: float | None, shadows: bool, material: str | None
+) -> list[Answer]:
+    """ "Sample" with the draw made on the click (``WorkbenchCfg.sample_ahead`` off), the
+    keep-out box of ``time_edits`` in place: the same action before session 11."""
+    with serve_workbench(
+        face_ratio=face_ratio, shadows=shadows, material=material, sample_ahead=False
+    ) as wb:
+        page, tab = open_tab(browser, wb)
+        page.get_by_role("button", name="Add keep-out box").click()
+        page.wait_for_function(wait_for_text_js("constraints (1): survive:"), timeout=60_000)
+        out = time_sample(page, tab, reps)
         page.close()
         return out
 
@@ -214,9 +244,11 @@ def main(
     face_ratio: float | None = None,
     shadows: bool = False,
     material: Literal["standard", "toon3", "toon5"] | None = None,
+    on_click: bool = True,
 ) -> None:
     """Time the floor and the workbench's edits in one headless Chromium; print the medians
-    and write them, with provenance, to ``out`` (None: do not write)."""
+    and write them, with provenance, to ``out`` (None: do not write). ``on_click``: also time
+    "Sample" with its draw made on the click (``sample_on_click``, no goal: the reference)."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -224,16 +256,21 @@ def main(
         try:
             floor = bench_floor(browser, reps)
             wb = bench_workbench(browser, reps, face_ratio, shadows, material)
+            if on_click:
+                wb["sample_on_click"] = bench_sample_on_click(
+                    browser, reps, face_ratio, shadows, material
+                )
             floor_again = bench_floor(browser, reps)  # the machine's load may have changed
         finally:
             browser.close()
     runs = {"floor": floor + floor_again, **wb}
     painted = {name: [a.painted_ms for a in xs] for name, xs in runs.items()}
     polled = {name: [a.polled_ms for a in xs] for name, xs in runs.items()}
+    next_frame = {name: [a.next_frame_ms for a in xs] for name, xs in runs.items()}
     fl = median(painted["floor"])
     res: dict[str, Any] = {"floor_ms_median": fl}
-    for name in wb:
-        res[f"{name}_ms_median"] = median(painted[name])
+    for name in wb:  # (curves sent as new geometry show a frame after their text)
+        res[f"{name}_ms_median"] = median((next_frame if name in NEW_GEOMETRY else painted)[name])
     goals = {
         "add_box_ms_median": 2.0 * fl,
         "edit_box_ms_median": 2.0 * fl,
@@ -242,8 +279,13 @@ def main(
     res["goals_ms"] = {k: v for k, v in goals.items() if k in res}
     res["goals_met"] = {k: bool(res[k] <= v) for k, v in goals.items() if k in res}
     res["polled_medians_ms"] = {name: median(xs) for name, xs in polled.items()}
+    res["next_frame_medians_ms"] = {name: median(xs) for name, xs in next_frame.items()}
+    res["in_frame_share"] = {
+        name: sum(a.in_frame for a in xs) / len(xs) for name, xs in runs.items()
+    }
     res["samples_ms"] = painted
     res["polled_samples_ms"] = polled
+    res["next_frame_samples_ms"] = next_frame
     res["reps"] = reps
     res["scene"] = {"face_ratio": face_ratio, "shadows": shadows, "material": material}
     if out is not None:
@@ -258,6 +300,8 @@ def main(
                 print(f"{k:22s} {v:8.1f} ms{note}")
         polled_ms = {k: round(v) for k, v in res["polled_medians_ms"].items()}
         print("polled (a poll every 16 ms saw it):", polled_ms)
+        nf = {k: round(v) for k, v in res["next_frame_medians_ms"].items()}
+        print("end of the frame after the text's (the measure until session 11):", nf)
 
 
 if __name__ == "__main__":

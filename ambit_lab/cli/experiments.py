@@ -75,6 +75,14 @@ def run_cmd(
         Path | None,
         typer.Option("--tuned", help="e4/e3: tuned.json of `ambit exp tune` (planner rows)."),
     ] = None,
+    from_runs: Annotated[
+        Path | None,
+        typer.Option(
+            "--from-runs",
+            help="e4/e3: an earlier run's runs.jsonl (committed under results/): episode-runs "
+            "with the same key are taken from it instead of run again.",
+        ),
+    ] = None,
 ) -> None:
     """Run an experiment; re-running the same command resumes.
 
@@ -116,6 +124,7 @@ def run_cmd(
             workers=workers,
             seed=seed,
             tuned=None if tuned is None else str(tuned),
+            from_runs=None if from_runs is None else str(from_runs),
         )
         _run_closed_loop(experiment, out, cl)
         return

@@ -418,6 +418,38 @@ def read_runs_jsonl(path: Path) -> dict[str, list[dict[str, Any]]]:
     return rows
 
 
+def seed_from_export(jobs: Sequence[RunJob], path: Path) -> int:
+    """Write the finished file of each job that has none from a ``runs.jsonl`` export (the
+    committed compact copy of an earlier run), where a record has the job's row, replicate and
+    key (robot, episode, task, seed, and the row's spec with its checkpoint digest); how many
+    were written. A run moved to a new machine then resumes from the export instead of
+    running those episode-runs again.
+
+    Raises:
+        ExperimentInputError: the export cannot be read.
+    """
+    try:
+        index = {
+            (r["row"], int(r["replicate"]), json.dumps(r["key"], sort_keys=True)): r
+            for rs in read_runs_jsonl(path).values()
+            for r in rs
+        }
+    except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+        raise ExperimentInputError(
+            f"{path}: not a runs.jsonl export ({type(err).__name__}: {err}); pass the "
+            "runs.jsonl an e4/e3 run wrote"
+        ) from err
+    written = 0
+    for job in jobs:
+        target = Path(job.path)
+        key = json.dumps(json.loads(json.dumps(job.key())), sort_keys=True)
+        record = index.get((job.row, job.replicate, key))
+        if record is not None and not target.is_file():
+            _write(target, record)
+            written += 1
+    return written
+
+
 __all__ = [
     "BOUNDARY_WINDOW_S",
     "DETERMINISTIC",
@@ -438,5 +470,6 @@ __all__ = [
     "rescore",
     "resolve_spec",
     "result_path",
+    "seed_from_export",
     "write_runs_jsonl",
 ]

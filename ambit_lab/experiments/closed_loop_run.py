@@ -17,6 +17,7 @@ from ambit_lab.experiments.closed_loop import (
     execute,
     load_results,
     plan_runs,
+    seed_from_export,
     write_runs_jsonl,
 )
 from ambit_lab.experiments.closed_loop_table import closed_loop_table
@@ -73,6 +74,10 @@ class ClosedLoopCfg:
         seed: the base seed.
         tuned: a ``tuned.json`` of ``ambit exp tune``: its hyperparameters go into every row of
             the planner (method ``ambit``); None: the defaults.
+        from_runs: a ``runs.jsonl`` of an earlier run of the same experiment (the committed
+            export): its episode-runs with a job's exact key are taken as finished
+            (:func:`~ambit_lab.experiments.closed_loop.seed_from_export`), so a run resumes
+            on a new machine; None: only the files under ``out/runs``.
     """
 
     robot: str = "r1"
@@ -87,6 +92,7 @@ class ClosedLoopCfg:
     workers: int = 1
     seed: int = 0
     tuned: str | None = None
+    from_runs: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -127,6 +133,12 @@ def run_closed_loop(
     jobs: list[RunJob] = plan_runs(
         experiment, root, rows, heldout, episodes, seeds=seeds, models=models, base_seed=cfg.seed
     )
+    if cfg.from_runs:
+        n = seed_from_export(jobs, Path(cfg.from_runs))
+        if progress:
+            from rich.console import Console
+
+            Console(stderr=True).print(f"{cfg.from_runs}: {n} episode-runs taken from the export")
     timing = execute(
         experiment,
         root,

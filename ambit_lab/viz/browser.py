@@ -70,14 +70,39 @@ def center(locator: Any) -> tuple[float, float]:
     return box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"]
 
 
+#: Installed in every timed page before its scripts run (:func:`new_page`): marks the page's
+#: rendering updates. From the first animation-frame callback of a frame until a task posted
+#: then runs (tasks run only after the frame's callbacks, style, layout and paint),
+#: ``window.__ambitFrame.inFrame`` is true, and the functions in ``atEnd`` run in that task.
+#: viser applies a batch that touches the 3-D scene inside an animation frame (its GUI text
+#: with it), so its text is painted by the frame it lands in, not the one after.
+FRAME_JS = """(() => {
+  const raf = window.requestAnimationFrame.bind(window);
+  const f = window.__ambitFrame = {inFrame: false, atEnd: []};
+  const ch = new MessageChannel();
+  ch.port1.onmessage = () => {
+    f.inFrame = false;
+    const done = f.atEnd;
+    f.atEnd = [];
+    for (const fn of done) fn();
+  };
+  window.requestAnimationFrame = cb => raf(ts => {
+    if (!f.inFrame) { f.inFrame = true; ch.port2.postMessage(0); }
+    cb(ts);
+  });
+})();"""
+
 #: Armed before the action: records (page clock, ms) when the action starts, when the page
 #: receives its first input event (pointerdown, keydown or input: the user's click or keystroke
 #: reaching the page; one capturing listener per type, installed on the first arm), and when the
-#: frame showing the wanted text has been rendered (a MutationObserver sees the text, then the
-#: first animation frame after that and a task queued from it: it runs once that frame's style,
-#: layout and paint are done).
+#: frame showing the wanted text has been rendered (``painted``): once a MutationObserver sees
+#: the text, the end of the frame it landed in when it landed inside a frame's callbacks
+#: (:data:`FRAME_JS`), else the first animation frame after it and a task queued from it (it
+#: runs once that frame's style, layout and paint are done). ``next_frame`` is always the
+#: latter (the one measure until session 11: a frame late for text that lands inside a frame).
 ARM_JS = """(text) => {
-  const w = window.__ambitWait = {act: performance.now(), input: null, painted: null};
+  const w = window.__ambitWait = {
+    act: performance.now(), input: null, painted: null, next_frame: null, in_frame: null};
   if (!window.__ambitInputs) {
     window.__ambitInputs = true;
     const input = ev => {
@@ -86,17 +111,34 @@ ARM_JS = """(text) => {
     };
     for (const t of ["pointerdown", "keydown", "input"]) document.addEventListener(t, input, true);
   }
-  const seen = () => requestAnimationFrame(() => {
+  const afterNextFrame = fn => requestAnimationFrame(() => {
     const ch = new MessageChannel();
-    ch.port1.onmessage = () => { w.painted = performance.now(); };
+    ch.port1.onmessage = fn;
     ch.port2.postMessage(0);
   });
+  const seen = () => {
+    const f = window.__ambitFrame;
+    w.in_frame = f.inFrame;
+    afterNextFrame(() => {
+      w.next_frame = performance.now();
+      if (w.painted === null) w.painted = w.next_frame;
+    });
+    if (f.inFrame) f.atEnd.push(() => { w.painted = performance.now(); });
+  };
   if (document.body.innerText.includes(text)) return seen();
   const obs = new MutationObserver(() => {
     if (document.body.innerText.includes(text)) { obs.disconnect(); seen(); }
   });
   obs.observe(document.body, {subtree: true, childList: true, characterData: true});
 }"""
+
+
+def new_page(browser: Any, viewport: dict[str, int]) -> Any:
+    """A page of ``browser`` (Playwright) with :data:`FRAME_JS` installed, for
+    :func:`time_answer`."""
+    page = browser.new_page(viewport=viewport)
+    page.add_init_script(FRAME_JS)
+    return page
 
 
 @dataclass(frozen=True)
@@ -107,6 +149,9 @@ class Answer:
         painted_ms: from the page's first input event of the action (the click or keystroke as
             the page receives it) until the frame showing the text was rendered (page clock):
             what the user sees. Without an input event, from the action's start.
+        next_frame_ms: the same start until the end of the first frame after the text
+            appeared (equal to ``painted_ms`` unless the text landed inside a frame).
+        in_frame: the text landed inside a frame's animation-frame callbacks.
         polled_ms: from the action's start until a poll every :data:`POLL_MS` saw the text
             (wall clock): it adds Playwright's own steps before the input (resolving and
             focusing a field for ``fill``: 40-55 ms on the workbench) and whatever the page's
@@ -116,6 +161,8 @@ class Answer:
 
     painted_ms: float
     polled_ms: float
+    next_frame_ms: float = float("nan")
+    in_frame: bool = False
 
 
 def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> Answer:
@@ -124,6 +171,8 @@ def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float 
     Raises:
         RuntimeError: the text did not show within ``timeout_s``; the message quotes the page.
     """
+    if not page.evaluate("() => window.__ambitFrame !== undefined"):
+        raise RuntimeError("time_answer needs a page made by new_page (FRAME_JS installed)")
     settle(page)
     page.evaluate(ARM_JS, text)
     t0 = time.perf_counter()
@@ -132,23 +181,32 @@ def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float 
         page.wait_for_function(wait_for_text_js(text), polling=POLL_MS, timeout=1e3 * timeout_s)
         polled = 1e3 * (time.perf_counter() - t0)
         page.wait_for_function(
-            "() => window.__ambitWait.painted !== null", polling=POLL_MS, timeout=1e3 * timeout_s
+            "() => window.__ambitWait.next_frame !== null && window.__ambitWait.painted !== null",
+            polling=POLL_MS,
+            timeout=1e3 * timeout_s,
         )
     except Exception as err:
         shown = page.inner_text("body")[-600:]
         raise RuntimeError(f"the page never showed {text!r}; it shows: ...{shown}") from err
     w = page.evaluate("() => window.__ambitWait")
     start = w["act"] if w["input"] is None else max(w["act"], w["input"])
-    return Answer(painted_ms=float(w["painted"] - start), polled_ms=polled)
+    return Answer(
+        painted_ms=float(w["painted"] - start),
+        polled_ms=polled,
+        next_frame_ms=float(w["next_frame"] - start),
+        in_frame=bool(w["in_frame"]),
+    )
 
 
 __all__ = [
     "ARM_JS",
     "CHROMIUM",
     "CHROMIUM_ARGS",
+    "FRAME_JS",
     "POLL_MS",
     "Answer",
     "center",
+    "new_page",
     "settle",
     "time_answer",
     "wait_for_text_js",

@@ -218,6 +218,10 @@ def test_sample_draws_k_strategies_and_runs_the_selector(open_tab: Callable[[], 
     s.load_episode(18)
     s.gui.k_num.value = 16
     s.gui.sample_seed.value = 5
+    assert s.wait_idle(60.0)  # the draw for seed 5 is made ahead and sent hidden
+    buf = s.scene.samples
+    assert not buf.shown and len(buf.views[buf.back].tubes) == 16
+    assert not buf.roots[buf.back].visible
     s.gui.sample_btn.value = True  # a click: returns before the draw is done
     assert s.wait_idle(60.0)
     sp = s.state.sample
@@ -225,6 +229,9 @@ def test_sample_draws_k_strategies_and_runs_the_selector(open_tab: Callable[[], 
     lib = s.sampling.selector(sp.ckpt, 16).candidates(s.state.task, 0.0, s.data.q_home, None, 5)
     np.testing.assert_allclose(sp.result.candidates.z_dev, lib.z_dev)
     assert len(s.scene.sample_view.tubes) == 16
+    assert buf.shows == {"prepared": 1, "drawn": 0}  # shown by a swap, nothing drawn on the click
+    assert buf.roots[buf.front].visible and not buf.roots[buf.back].visible
+    assert len(buf.views[buf.back].tubes) == 16  # and the next click's draw is ready, hidden
     assert "drawn: 16 samples (run 1)" in s.gui.sample_md.content.replace("**", "")
     sel = sp.result.selection
     assert sel is not None and sel.counts["candidates"] == 16
@@ -250,6 +257,12 @@ def test_keep_out_box_refilters_the_samples_to_the_library_count(
     assert s.wait_idle(60.0)
     assert s.state.sample.result.selection.counts["survivors"] == expected
     assert f"{expected} pass the filters" in s.gui.sample_md.content.replace("**", "")
+    # the next click's draw, hidden, is restyled under the box too (struck out: faint)
+    buf, ahead = s.scene.samples, s.sampling.ahead
+    assert ahead is not None and buf.holds(ahead.p_world_pelvis)
+    keep = s.state.constraints.filter(ahead.candidates.strategies)
+    shown = np.array([t.opacity for t in buf.views[buf.back].tubes])
+    np.testing.assert_allclose(shown, np.where(keep, 0.9, 0.3))
     s.gui.clear_btn.value = True
     assert s.state.sample.n_feasible == 16
 

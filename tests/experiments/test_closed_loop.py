@@ -166,6 +166,33 @@ def test_interrupted_and_resumed_run_gives_the_same_table(tmp_path: Path) -> Non
         run_closed_loop("t", tmp_path / "cut", ROWS, other, progress=False)
 
 
+def test_a_run_on_a_new_machine_resumes_from_its_committed_export(tmp_path: Path) -> None:
+    """With its runs/ folder gone, a run given the runs.jsonl it exported runs nothing again
+    and writes the same table; extended by one episode, it runs only that episode's jobs; an
+    export made with another base seed matches no job (its keys differ), so all run."""
+    from dataclasses import replace
+
+    cfg = ClosedLoopCfg(scale="tiny", episodes=1, seeds=1)
+    whole = run_closed_loop("t", tmp_path / "whole", ROWS, cfg, progress=False)
+    export = tmp_path / "whole" / "runs.jsonl"
+    moved = replace(cfg, from_runs=str(export))
+    again = run_closed_loop("t", tmp_path / "new", ROWS, moved, progress=False)
+    assert again["timing"]["runs_this_session"] == 0
+    assert _strip(again) == _strip(whole)
+    assert len(list((tmp_path / "new" / "runs").glob("*/*.json"))) == len(ROWS)
+    more = run_closed_loop("t", tmp_path / "more", ROWS, replace(moved, episodes=2), progress=False)
+    assert more["timing"]["runs_this_session"] == len(ROWS)  # the second episode's only
+    b1_only = [r for r in ROWS if r.name == "b1"]  # (B1 is quick; its key holds the seed)
+    other = run_closed_loop(
+        "t", tmp_path / "other", b1_only, replace(moved, seed=7), progress=False
+    )
+    assert other["timing"]["runs_this_session"] == 1
+    with pytest.raises(ExperimentInputError, match=r"not a runs\.jsonl"):
+        bad = tmp_path / "bad.jsonl"
+        bad.write_text('{"row": "b1"}\n')
+        run_closed_loop("t", tmp_path / "bad", b1_only, replace(cfg, from_runs=str(bad)))
+
+
 def test_tuning_rule_picks_best_mild_then_strict_then_the_defaults() -> None:
     from ambit_lab.experiments.tune import DEFAULT, GRID, choose
 

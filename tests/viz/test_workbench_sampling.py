@@ -48,3 +48,27 @@ def test_draw_and_select_match_the_selector(r1: Robot) -> None:
     if sel.index is not None:
         assert (sel.index, True, "") in stages["verdicts"]
     assert set(stages["timings_ms"]) >= {"sample", "filter", "cost", "verify", "total"}
+
+
+def test_a_draw_made_ahead_is_the_draw_a_click_would_make(r1: Robot) -> None:
+    """``draw_ahead`` then ``draw`` with the same task, checkpoint, K and seed returns the draw
+    made ahead (its arrays, the click's run number), equal to a draw made on the click; it is
+    taken once; other arguments or another task object draw anew."""
+    data = WorkbenchData(r1, DEFAULT_DATA)
+    task = data.task_of(data.episode(0))
+    ckpt = str(DEFAULT_CKPT)
+    planner = SamplePlanner(r1, data.sampler)
+    ahead = planner.draw_ahead(task, ckpt, 8, seed=4)
+    shown = planner.draw(task, ckpt, 8, seed=4, run=3)
+    assert shown.run == 3 and shown.p_world_pelvis is ahead.p_world_pelvis
+    fresh = planner.draw(task, ckpt, 8, seed=4, run=4)  # taken once: drawn anew, same samples
+    assert fresh.p_world_pelvis is not ahead.p_world_pelvis
+    np.testing.assert_array_equal(fresh.p_world_pelvis, shown.p_world_pelvis)
+    np.testing.assert_array_equal(fresh.candidates.z_dev, shown.candidates.z_dev)
+    planner.draw_ahead(task, ckpt, 8, seed=4)
+    other_seed = planner.draw(task, ckpt, 8, seed=5, run=5)
+    assert not np.allclose(other_seed.candidates.z_dev, shown.candidates.z_dev)
+    again = planner.draw_ahead(task, ckpt, 8, seed=4)
+    edited = data.task_of(data.episode(0))  # an equal task, another object (an edit)
+    assert edited is not task
+    assert planner.draw(edited, ckpt, 8, seed=4, run=6).p_world_pelvis is not again.p_world_pelvis

@@ -37,6 +37,11 @@ class WorkbenchCfg:
             250 ms after they arrive, and a selection sent sooner (its restyle and the
             coordinate plot's ``Plotly.react``, 250-400 ms of script) landed inside those
             frames: "Sample" was answered in a median of 880 ms at 0.25 s, 580-600 at 0.6 s.
+        sample_ahead: the Sample panel draws the next click's samples as soon as the task or
+            its fields change (and after each click) and sends them hidden; the click then
+            swaps them in (:mod:`~ambit_lab.viz.sample_buffers`): without a GPU the curves
+            show a frame sooner, and without the draw's server time. The samples are the
+            same (the sampler is seeded).
         closed_loop_processes: closed loops run in worker processes
             (:mod:`~ambit_lab.viz.workbench.loop_process`), off the server's GIL, so one tab's
             run does not slow the other tabs' answers; False: on the tab's job thread.
@@ -63,6 +68,7 @@ class WorkbenchCfg:
     k: int = 16
     cursor_period_s: float = 0.5
     select_after_draw_s: float = 0.6
+    sample_ahead: bool = True
     closed_loop_processes: bool = True
     loop_nice: int = WORKER_NICE
     switch_interval_s: float | None = None

@@ -4,7 +4,8 @@ from the home posture).
 
 :class:`SamplePlanner` holds one tab's :class:`~ambit_lab.planner.Selector` (built once per
 checkpoint) and the task's hand references; :meth:`SamplePlanner.draw` samples (fast: the
-samples can be drawn at once), :meth:`SamplePlanner.select` filters, costs and verifies them
+samples can be drawn at once; :meth:`SamplePlanner.draw_ahead` makes the next click's draw
+before the click), :meth:`SamplePlanner.select` filters, costs and verifies them
 under the tab's constraints (re-run when the constraints change, without resampling).
 """
 
@@ -38,7 +39,7 @@ class SampleResult:
         task_id: the task it was drawn for.
         candidates: the K anchored samples over the window [0, T].
         p_world_pelvis: (K, N, 3) their pelvis curves [m], for drawing.
-        sample_ms: wall time of the draw [ms].
+        sample_ms: wall time of the draw [ms] (made ahead of the click when it was).
         selection: the selector's stages (None until :meth:`SamplePlanner.select` ran).
     """
 
@@ -90,6 +91,7 @@ class SamplePlanner:
         self._ckpt = ""
         self._hands: tuple[Task, HandReferences] | None = None
         self._verifiers: dict[float, Verifier] = {}  # by wrist payload [kg]
+        self._ahead: tuple[Task, tuple[str, int, int], SampleResult] | None = None
 
     def __repr__(self) -> str:
         return f"SamplePlanner(robot={self.robot.name!r}, ckpt={self._ckpt!r})"
@@ -121,7 +123,27 @@ class SamplePlanner:
         return self._hands[1]
 
     def draw(self, task: Task, ckpt: str, k: int, seed: int, run: int) -> SampleResult:
-        """K anchored samples for ``task`` at t0 = 0 from home (no filter, no verification)."""
+        """K anchored samples for ``task`` at t0 = 0 from home (no filter, no verification):
+        the draw made ahead for these arguments (:meth:`draw_ahead`, taken once), else a new one."""
+        ahead, self._ahead = self._ahead, None
+        if ahead is not None and ahead[0] is task and ahead[1] == (ckpt, k, seed):
+            return dataclasses.replace(ahead[2], run=run)
+        return self._draw(task, ckpt, k, seed, run)
+
+    @property
+    def ahead(self) -> SampleResult | None:
+        """The draw made ahead and not taken yet (None: none)."""
+        ahead = self._ahead
+        return None if ahead is None else ahead[2]
+
+    def draw_ahead(self, task: Task, ckpt: str, k: int, seed: int) -> SampleResult:
+        """Draw now (run 0) what the next :meth:`draw` with these arguments returns: the same
+        samples a draw then would give (the sampler is seeded), so a click only shows them."""
+        result = self._draw(task, ckpt, k, seed, run=0)
+        self._ahead = (task, (ckpt, k, seed), result)
+        return result
+
+    def _draw(self, task: Task, ckpt: str, k: int, seed: int, run: int) -> SampleResult:
         t0 = time.perf_counter()
         cands = self.selector(ckpt, k).candidates(task, 0.0, self.robot.q_home, None, seed)
         p = body_samples(cands.strategies).p_world_pelvis

@@ -21,6 +21,7 @@ from ambit_lab.model import Robot
 from ambit_lab.planner import Constraint, PelvisKeepOutBox, TorsoObstacle
 from ambit_lab.planner.fan import Fan
 from ambit_lab.viz.fan import FanView, tube_mesh
+from ambit_lab.viz.sample_buffers import SampleBuffers
 from ambit_lab.viz.task_draw import GhostRobots, TaskView, support_polygon_segments
 from ambit_lab.viz.viser_robot import ViserRobot
 from ambit_lab.viz.waist_curves import WaistCurves
@@ -118,7 +119,7 @@ class TabScene:
         )
         self.task_view = TaskView(api)
         self.fan_view = FanView(api)
-        self.sample_view = FanView(api, prefix="/samples", radius_m=SAMPLE_RADIUS_M, sides=4)
+        self.samples = SampleBuffers(api, self.magnify, "/samples", SAMPLE_RADIUS_M, sides=4)
         self.waist = WaistCurves(api, robot)  # the chest paths, magnified about the home chest
         self.ghosts = GhostRobots(api, robot.mj_model)
         self._ghost_mj: list[mujoco.MjData] = []
@@ -128,8 +129,6 @@ class TabScene:
         self.magnification = 1.0
         self._fan_p: np.ndarray | None = None  # (K, N, 3) true-scale curves drawn
         self._fan_style: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
-        self._sample_p: np.ndarray | None = None
-        self._sample_style: tuple[np.ndarray, np.ndarray] | None = None
         self._items: list[tuple[str, Constraint]] = []
         self._scale_bar: list[viser.SceneNodeHandle] = []
         if isinstance(api, viser.ClientHandle):
@@ -221,10 +220,7 @@ class TabScene:
                 self.fan_view.show_curves(self.magnify(self._fan_p))
                 if style is not None:
                     self.fan_view.restyle(*style)
-            if self._sample_p is not None:
-                self.sample_view.show_curves(self.magnify(self._sample_p))
-                if self._sample_style is not None:
-                    self.sample_view.restyle(*self._sample_style)
+            self.samples.redraw()
             self.waist.set_magnification(m)
             xy = (float(self.p_center[0]), float(self.p_center[1]))
             self._paint_constraints(self._items, xy)
@@ -260,39 +256,55 @@ class TabScene:
         """Drawn length of the scale bar [m] (0: none shown; 1 cm times the magnification)."""
         return 0.01 * self.magnification if self._scale_bar else 0.0
 
+    @property
+    def sample_view(self) -> FanView:
+        """The sampled curves shown (the front buffer)."""
+        return self.samples.view
+
+    def prepare_samples(
+        self, p_world_pelvis: np.ndarray, style: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> None:
+        """Send the next draw's curves (K, N, 3) [m] ahead, hidden: a later
+        :meth:`show_samples` of this very array only swaps buffers (one frame sooner without
+        a GPU; :mod:`~ambit_lab.viz.sample_buffers`)."""
+        self.painter.submit("samples_ahead", lambda: self.samples.prepare(p_world_pelvis, style))
+
+    def style_prepared(
+        self, p_world_pelvis: np.ndarray, style: tuple[np.ndarray, np.ndarray]
+    ) -> None:
+        """Colours (K, 3) and opacities (K,) of the hidden next draw, if it is still the one
+        prepared (the constraints changed since it was sent)."""
+
+        def paint() -> None:
+            if self.samples.holds(p_world_pelvis):
+                self.samples.restyle_buffer(self.samples.back, style)
+
+        self.painter.submit("sample_ahead_style", paint)
+
     def show_samples(
         self,
         p_world_pelvis: np.ndarray | None,
         style: tuple[np.ndarray, np.ndarray] | None = None,
         after: Callable[[], None] | None = None,
     ) -> None:
-        """Replace the sampled curves (K, N, 3) [m] (None: remove them), styled (colours
-        (K, 3), opacities (K,));
-        ``after`` runs on the painter thread in the same batch (the "drawn" note). Sent at
-        once: the GUI's answer to "Sample" left long before."""
+        """Show the sampled curves (K, N, 3) [m] (None: remove them), styled (colours
+        (K, 3), opacities (K,)); ``after`` runs on the painter thread in the same batch (the
+        "drawn" note). Sent at once: the GUI's answer to "Sample" left long before."""
 
         def paint() -> None:
-            self._sample_p, self._sample_style = p_world_pelvis, style
             if p_world_pelvis is None:
-                self.sample_view.clear()
+                self.samples.clear()
             else:
-                self.sample_view.show_curves(self.magnify(p_world_pelvis))
-                if style is not None:
-                    self.sample_view.restyle(*style)
+                self.samples.show(p_world_pelvis, style)
             if after is not None:
                 after()  # in the same batch: applied with the curves, in one frame
 
         self.painter.submit("samples", paint, urgent=p_world_pelvis is not None)
 
     def style_samples(self, rgb: np.ndarray, opacity: np.ndarray) -> None:
-        """Colours (K, 3) and opacities (K,) of the sampled curves."""
+        """Colours (K, 3) and opacities (K,) of the sampled curves shown."""
         style = (rgb.copy(), opacity.copy())
-
-        def paint() -> None:
-            self._sample_style = style
-            self.sample_view.restyle(*style)
-
-        self.painter.submit("sample_style", paint)
+        self.painter.submit("sample_style", lambda: self.samples.restyle(*style))
 
     # -- constraints ---------------------------------------------------------------------------
     def show_constraints(self, items: list[tuple[str, Constraint]], p_home: np.ndarray) -> None:

@@ -105,8 +105,7 @@ class Tab:
         )
         self.scene.waist.on_pick(self.select)  # a click on a waist curve selects too
         if indices:
-            self.load_episode(indices[0])
-        self.jobs.submit("warm", self._warm_sampler)
+            self.load_episode(indices[0])  # its task's samples are drawn ahead (warming the model)
 
     def __repr__(self) -> str:
         st = self.state
@@ -159,6 +158,7 @@ class Tab:
         self.scene.set_ghosts([])
         self.select(int(ok[0]) if len(ok) else 0)
         self._task_shown()
+        self.jobs.submit("ahead", self._sample_ahead)
 
     def generate_new(self, task: Task | None = None) -> None:
         """Run the oracle live on a new task (the form's family and seed); as a heavy job (the
@@ -406,6 +406,12 @@ class Tab:
 
     def _style_samples(self) -> None:
         sp = self.state.sample
+        ahead = self.sampling.ahead if self.cfg.sample_ahead else None
+        if ahead is not None:  # the hidden next draw too: the click then sends no restyle
+            ok = feasible_samples(ahead, self.state.constraints)
+            self.scene.style_prepared(
+                ahead.p_world_pelvis, sample_styles(ok, np.zeros_like(ok), None)
+            )
         if sp.result is None:
             return
         failed, chosen = sample_verdicts(sp.result)
@@ -422,17 +428,31 @@ class Tab:
             sp.k = max(1, int(k))
         if seed is not None:
             sp.seed = int(seed)
+        self.jobs.submit("ahead", self._sample_ahead)
 
-    def _warm_sampler(self) -> None:
-        """Load the default checkpoint and build the selector before the first click (about
-        0.3 s: the model, the verifier's simulation, torch's first call); failures are left for
-        the first real draw to report."""
-        sp, task = self.state.sample, self.state.task
+    def _sample_ahead(self) -> None:
+        """Draw the next click's samples now and send them hidden (``WorkbenchCfg.sample_ahead``;
+        the job thread): "Sample" then only shows them. The first call also loads the
+        checkpoint and builds the selector (about 0.3 s: the model, the verifier's simulation,
+        torch's first call); failures are left for the click to report."""
+        st = self.state
+        task, sp = st.task, st.sample
+        if task is None or self.closed:
+            return
+        ahead = self.cfg.sample_ahead
         try:
-            if task is not None:
+            if not ahead:  # only warm up
                 self.sampling.draw(task, sp.ckpt, sp.k, sp.seed, run=0)
+                return
+            result = self.sampling.draw_ahead(task, sp.ckpt, sp.k, sp.seed)
         except Exception:  # a missing checkpoint: "Sample" says so
-            pass
+            return
+        with self.lock:
+            if st.task is not task:
+                return
+            ok = feasible_samples(result, st.constraints)
+        style = sample_styles(ok, np.zeros_like(ok), None)
+        self.scene.prepare_samples(result.p_world_pelvis, style)
 
     def sample(self) -> None:
         """Draw K strategies for the current task (on the job thread), draw them, then run the
@@ -479,6 +499,7 @@ class Tab:
         # a moment to draw them (see WorkbenchCfg.select_after_draw_s)
         if self.scene.painter.wait_idle(5.0):
             time.sleep(self.cfg.select_after_draw_s)
+        self._sample_ahead()  # the next click's draw, sent hidden before the selection's work
         self._reselect()
 
     def _reselect(self) -> None:
@@ -685,6 +706,8 @@ class Tab:
             self.seek(st.playback_t_s)
             if resample:
                 self.sample()
+            else:
+                self.jobs.submit("ahead", self._sample_ahead)
 
     # -- heavy jobs and the closed loop (jobs.py, closed_loop.py) -----------------------------
     def start_job(self, name: str, work: Callable[[], object]) -> bool:
