@@ -233,6 +233,7 @@ def test_sample_draws_k_strategies_and_runs_the_selector(open_tab: Callable[[], 
     assert buf.roots[buf.front].visible and not buf.roots[buf.back].visible
     assert len(buf.views[buf.back].tubes) == 16  # and the next click's draw is ready, hidden
     assert "drawn: 16 samples (run 1)" in s.gui.sample_md.content.replace("**", "")
+    assert sp.result.sample_ms < 500.0  # a draw's own time, not the model's loading (1.7 s)
     sel = sp.result.selection
     assert sel is not None and sel.counts["candidates"] == 16
     if sel.index is not None:

@@ -130,6 +130,10 @@ class SamplePlanner:
             return dataclasses.replace(ahead[2], run=run)
         return self._draw(task, ckpt, k, seed, run)
 
+    def ready(self, ckpt: str) -> bool:
+        """The selector for ``ckpt`` is built (its model loaded): a draw now takes its own time."""
+        return self._selector is not None and ckpt == self._ckpt
+
     @property
     def ahead(self) -> SampleResult | None:
         """The draw made ahead and not taken yet (None: none)."""

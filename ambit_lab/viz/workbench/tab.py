@@ -439,10 +439,11 @@ class Tab:
         task, sp = st.task, st.sample
         if task is None or self.closed:
             return
-        ahead = self.cfg.sample_ahead
         try:
-            if not ahead:  # only warm up
+            if not self.sampling.ready(sp.ckpt):
+                # warm up: the first draw's time is the model's loading, not a draw's
                 self.sampling.draw(task, sp.ckpt, sp.k, sp.seed, run=0)
+            if not self.cfg.sample_ahead:
                 return
             result = self.sampling.draw_ahead(task, sp.ckpt, sp.k, sp.seed)
         except Exception:  # a missing checkpoint: "Sample" says so
