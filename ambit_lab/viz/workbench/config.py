@@ -36,7 +36,9 @@ class WorkbenchCfg:
             0.6 s, not 0.25: without a GPU the browser shows the curves two frames of about
             250 ms after they arrive, and a selection sent sooner (its restyle and the
             coordinate plot's ``Plotly.react``, 250-400 ms of script) landed inside those
-            frames: "Sample" was answered in a median of 880 ms at 0.25 s, 580-600 at 0.6 s.
+            frames: "Sample" was answered in a median of 880 ms at 0.25 s, 580-600 at 0.6 s
+            (session 7, curves drawn on the click; drawn ahead they show one frame after
+            they arrive, and 0.6 s was not measured against shorter delays again).
         sample_ahead: the Sample panel draws the next click's samples as soon as the task or
             its fields change (and after each click) and sends them hidden; the click then
             swaps them in (:mod:`~ambit_lab.viz.sample_buffers`): without a GPU the curves
