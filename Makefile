@@ -9,6 +9,8 @@ DAQP_VERSION := 0.11.0
 DAQP        := daqp-$(DAQP_VERSION)
 DAQP_SHA256 := 2f27baf18d2acca14186498e651b34e0bed455627e777d3fd8ba655e7e40f920
 EXT_STAMP   := $(BUILD)/fastqp/.built
+# test processes (pytest-xdist; one test file per process at a time: its fixtures stay shared)
+TEST_WORKERS ?= 2
 
 .PHONY: setup ext browser test lint format bench workbench lab clean
 
@@ -55,7 +57,7 @@ browser:
 test: setup browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	AMBIT_REQUIRE_FAST=1 $(BIN)/pytest
+	AMBIT_REQUIRE_FAST=1 $(BIN)/pytest -n $(TEST_WORKERS) --dist loadfile
 
 lint: setup
 	$(BIN)/ruff check .
