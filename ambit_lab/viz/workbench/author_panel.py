@@ -298,6 +298,14 @@ class AuthorPanel:
         tab = self.tab
         st, au = tab.state, tab.state.authoring
         editing = au.editing and au.task is not None
+        # the gizmos go to the painter before the panel's text leaves: once the page shows the
+        # text, the tab's wait_idle covers the gizmos (a test that waited for the text and then
+        # for the tab saw no gizmos yet, on a loaded machine)
+        keys = waypoint_keys(au.task) if editing and au.task is not None else []
+        positions = (
+            waypoint_targets_world(st.task, self.T_world_hand0, keys) if st.task is not None else {}
+        )
+        self.gizmos.show(positions)
         with tab.gui.quiet():
             _set(self.edit_cb, au.editing)
             _text(self.status_md, au.markdown())
@@ -307,11 +315,6 @@ class AuthorPanel:
             if au.task is not None:
                 _set(self.duration_sl, round(float(au.task["duration_s"]), 2))
                 self._show_times(au.task)
-        keys = waypoint_keys(au.task) if editing and au.task is not None else []
-        positions = (
-            waypoint_targets_world(st.task, self.T_world_hand0, keys) if st.task is not None else {}
-        )
-        self.gizmos.show(positions)
 
     def _show_times(self, task: dict[str, Any]) -> None:
         keys = waypoint_keys(task)
