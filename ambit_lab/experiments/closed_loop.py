@@ -442,7 +442,7 @@ def seed_from_export(jobs: Sequence[RunJob], path: Path) -> int:
     written = 0
     for job in jobs:
         target = Path(job.path)
-        key = json.dumps(json.loads(json.dumps(job.key())), sort_keys=True)
+        key = json.dumps(job.key(), sort_keys=True)
         record = index.get((job.row, job.replicate, key))
         if record is not None and not target.is_file():
             _write(target, record)

@@ -161,8 +161,8 @@ class Answer:
 
     painted_ms: float
     polled_ms: float
-    next_frame_ms: float = float("nan")
-    in_frame: bool = False
+    next_frame_ms: float
+    in_frame: bool
 
 
 def time_answer(page: Any, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> Answer:

@@ -135,13 +135,15 @@ SAMPLE_STRUCK_RGB = (215, 215, 215)  # a sample struck out by a constraint (pale
 
 
 def sample_styles(
-    feasible: np.ndarray, failed: np.ndarray, chosen: int | None
+    feasible: np.ndarray, failed: np.ndarray | None = None, chosen: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Colours (K, 3) uint8 and opacities (K,) of sampled curves: passing the filters purple,
-    struck out pale grey and faint, failed verification dark red, the chosen one amber."""
+    struck out pale grey and faint, failed verification dark red, the chosen one amber
+    (``failed`` None: none verified yet)."""
     rgb = np.where(feasible[:, None], SAMPLE_RGB, SAMPLE_STRUCK_RGB).astype(np.uint8)
     opacity = np.where(feasible, 0.9, 0.3)
-    rgb[failed] = SAMPLE_FAILED_RGB
+    if failed is not None:
+        rgb[failed] = SAMPLE_FAILED_RGB
     if chosen is not None and 0 <= chosen < len(feasible):
         rgb[chosen] = CHOSEN_RGB
         opacity[chosen] = 1.0

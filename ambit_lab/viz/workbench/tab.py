@@ -409,9 +409,7 @@ class Tab:
         ahead = self.sampling.ahead if self.cfg.sample_ahead else None
         if ahead is not None:  # the hidden next draw too: the click then sends no restyle
             ok = feasible_samples(ahead, self.state.constraints)
-            self.scene.style_prepared(
-                ahead.p_world_pelvis, sample_styles(ok, np.zeros_like(ok), None)
-            )
+            self.scene.style_prepared(ahead.p_world_pelvis, sample_styles(ok))
         if sp.result is None:
             return
         failed, chosen = sample_verdicts(sp.result)
@@ -452,8 +450,7 @@ class Tab:
             if st.task is not task:
                 return
             ok = feasible_samples(result, st.constraints)
-        style = sample_styles(ok, np.zeros_like(ok), None)
-        self.scene.prepare_samples(result.p_world_pelvis, style)
+        self.scene.prepare_samples(result.p_world_pelvis, sample_styles(ok))
 
     def sample(self) -> None:
         """Draw K strategies for the current task (on the job thread), draw them, then run the
@@ -484,7 +481,7 @@ class Tab:
             sp.result = result
             sp.feasible = self._feasible(result, st.constraints)
             self.gui.show_samples(st)
-            style = sample_styles(sp.feasible, np.zeros(result.n_samples, bool), None)
+            style = sample_styles(sp.feasible)
 
             def drawn() -> None:  # on the painter thread, in the batch of the curves
                 with self.lock:
