@@ -28,7 +28,10 @@ episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
-[--loop-nice N]``;
+[--loop-nice N] [--no-answers-first] [--trace PATH]``;
+``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
+overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the tabs'
+background work compete with the answers (``WorkbenchCfg.answers_first``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -46,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+import load_trace
 import tyro
 import wire_users
 from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
@@ -326,6 +330,8 @@ def run_wire(
     loop_processes: bool,
     gc_freeze: bool = True,
     loop_nice: int | None = None,
+    trace: Path | None = None,
+    answers_first: bool = True,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
@@ -335,6 +341,7 @@ def run_wire(
         "switch_interval_s": switch_s,
         "gc_freeze": gc_freeze,
         "loop_nice": loop_nice,
+        "answers_first": answers_first,
     }
     with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
         if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
@@ -361,6 +368,7 @@ def run_wire(
         while not loop_tab.state.job.running:  # the first closed loop has started
             time.sleep(0.01)
         _log("closed loop running; five users editing")
+        tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
         kinds = {p.pid: "wire_users" for p, _, _ in users}
         kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
         cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
@@ -369,6 +377,9 @@ def run_wire(
         loaded = [_result(c) for _, c, _ in users[:5]]
         load_s = time.perf_counter() - t0
         cpu_load = cpu_used(cpu0, cpu_snapshot(kinds), load_s)
+        if tracer is not None and trace is not None:
+            tracer.uninstall()
+            _write_trace(trace, tracer, single, loaded)
         loop_conn.send("stop")
         looped = _result(loop_conn)
         loops = [ms / 1e3 for ms in looped["closed_loop"]]
@@ -378,12 +389,34 @@ def run_wire(
     return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, {})
 
 
-def run_browser(reps: int, rounds: int, vp: dict[str, int], face_ratio: float | None) -> Run:
+def _write_trace(
+    dest: Path, tracer: load_trace.Trace, single: dict[str, Any], loaded: list[dict[str, Any]]
+) -> None:
+    """The slow edits under load, each with what overlapped it in the server (to ``dest``)."""
+    lines = []
+    for e in EDITS:
+        edits = [
+            (f"tab {i} {e} {k}", at, ms)
+            for i, res in enumerate(loaded)
+            for k, (at, ms) in enumerate(zip(res[f"{e}_at"], res[e], strict=True))
+        ]
+        lines += load_trace.explain(tracer, edits, median(single[e]))
+    kinds = sorted({k for k, *_ in tracer.spans})
+    for kind in kinds:
+        ms = sorted(1e3 * (b - a) for k, _, a, b in tracer.spans if k == kind)
+        lines.append(f"{kind}: {len(ms)} spans, median {median(ms):.1f} ms, max {ms[-1]:.1f} ms")
+    dest.write_text("\n".join(lines) + "\n")
+    _log(f"trace: {dest}")
+
+
+def run_browser(
+    reps: int, rounds: int, vp: dict[str, int], face_ratio: float | None, answers_first: bool
+) -> Run:
     """The load check with six headless Chromium pages (each its own browser)."""
     b = Browsers()
     stop = threading.Event()  # ends the closed-loop runner
     reniced = [0]
-    with serve_workbench(face_ratio=face_ratio) as wb:
+    with serve_workbench(face_ratio=face_ratio, answers_first=answers_first) as wb:
         try:
             pages: list[Any] = []
             tabs: list[Any] = []
@@ -467,6 +500,8 @@ def main(
     gc_freeze: bool = True,
     loop_nice: int | None = None,
     out: Path | None = None,
+    trace: Path | None = None,
+    answers_first: bool = True,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
     the medians, ratios and the leak check (``--write``: also to ``out``, default
@@ -483,9 +518,11 @@ def main(
             closed_loop_processes,
             gc_freeze,
             loop_nice,
+            trace,
+            answers_first,
         )
     else:
-        r = run_browser(reps, rounds, vp, face_ratio)
+        r = run_browser(reps, rounds, vp, face_ratio, answers_first)
     single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
     cpu_single, cpu_load, load_s = r.cpu_single, r.cpu_load, r.load_s
     single_med = {e: median(single[e]) for e in EDITS}
@@ -529,6 +566,7 @@ def main(
             "think_s": think_s if mode == "wire" else None,
             "closed_loop_processes": closed_loop_processes,
             "gc_freeze": gc_freeze,
+            "answers_first": answers_first,
             "loop_nice": WORKER_NICE if loop_nice is None else loop_nice,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),

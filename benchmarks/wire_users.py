@@ -28,13 +28,17 @@ def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, A
     think = plan.get("think_s", THINK_S)
     c.wait_for_text(plan["episode"], timeout_s)
     time.sleep(plan.get("start_delay_s", 0.0))  # users do not all click at the same instant
-    out: dict[str, list[float]] = {"add_box": [], "edit_box": []}
+    # times [ms] and when each edit left [s, perf_counter: the server's clock too]
+    out: dict[str, list[float]] = {
+        k: [] for k in ("add_box", "edit_box", "add_box_at", "edit_box_at")
+    }
     for _ in range(plan["rounds"]):
         if CLEARED not in c.text():
             c.click("Clear constraints")
             c.wait_for_text(CLEARED, timeout_s)
         for _ in range(plan["reps"]):
             time.sleep(think)
+            out["add_box_at"].append(time.perf_counter())
             ms = c.time_answer(lambda: c.click("Add keep-out box"), plan["add_text"], timeout_s)
             out["add_box"].append(ms)
             time.sleep(think)
@@ -48,6 +52,7 @@ def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, A
             size, text = plan["sizes"][(i + 1) % len(plan["sizes"])]
             _, y, z = c.value(field)
             time.sleep(think)
+            out["edit_box_at"].append(time.perf_counter())
             ms = c.time_answer(
                 lambda f=field, s=size, y=y, z=z: c.send_update(f, value=(s, y, z)),  # type: ignore[misc]
                 text,

@@ -50,6 +50,14 @@ def _numpy_to_list(obj: Any) -> Any:
 _ENCODE = msgspec.json.Encoder(enc_hook=_numpy_to_list).encode
 
 
+def figure_dict(fig: go.Figure) -> dict[str, Any]:
+    """A figure as plotly JSON (``data``, ``layout``), its arrays left as numpy (the encoder
+    lists them), without ``to_json``'s deep copy, base64 pass and round trip through a string:
+    on the workbench's execution figure 31 ms against about 1, time that holds the GIL. It
+    shares the figure's own dicts: build a new figure rather than change one after."""
+    return {"data": list(fig._data), "layout": fig._layout}
+
+
 @lru_cache(maxsize=16)
 def _subplot_layout(rows: int, cols: int, titles: tuple[str, ...], v_gap: float) -> str:
     fig = make_subplots(
@@ -155,7 +163,7 @@ class CursorPlot:
         whose layout has a ``datarevision`` keeps it (the same revision: the same data arrays);
         otherwise the figure gets a new revision."""
         t0 = time.perf_counter()
-        d = json.loads(figure.to_json()) if isinstance(figure, go.Figure) else figure
+        d = figure_dict(figure) if isinstance(figure, go.Figure) else figure
         layout = dict(d.get("layout", {}))
         with self._lock:
             if "datarevision" not in layout:

@@ -4,6 +4,7 @@ playback the cursors move at most every period, exactly when paused."""
 
 from __future__ import annotations
 
+import base64
 import json
 import time
 from collections.abc import Callable, Iterator
@@ -96,3 +97,36 @@ def test_time_cursor_throttles_playback_not_pauses(server: viser.ViserServer) ->
     time.sleep(0.26)
     cursor.update(1.5, playing=True)
     assert sent[-2:] == [1.2, 1.5]
+
+
+def _decoded(value: object) -> object:
+    """A value of plotly's JSON with its typed arrays (``{"dtype", "bdata"}``) as lists."""
+    if isinstance(value, dict) and "bdata" in value:
+        raw = np.frombuffer(base64.b64decode(value["bdata"]), dtype=value["dtype"])
+        return [None if np.isnan(v) else float(v) for v in raw.astype(float)]
+    if isinstance(value, dict):
+        return {k: _decoded(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_decoded(v) for v in value]
+    return value
+
+
+def test_figure_is_sent_as_plotly_writes_it(server: viser.ViserServer) -> None:
+    """A plotly figure shown without ``to_json`` (``figure_dict``: no deep copy, no base64)
+    reaches the browser as the same JSON plotly writes: the same traces, values (NaN as null)
+    and layout; the figure itself is left as it was."""
+    x = np.linspace(0.0, 1.0, 50)
+    y = np.sin(x)
+    y[3] = np.nan
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True)
+    fig.add_scatter(x=x, y=y, name="a", line={"dash": "dot"}, row=1, col=1)
+    fig.add_scatter(x=[0, 1], y=[np.float32(2.5), 3], name="b", row=2, col=1)
+    fig.update_layout(title="t", height=300)
+    plotly_json = _decoded(json.loads(fig.to_json()))
+    plot = CursorPlot(server.gui.add_plotly(go.Figure()))
+    plot.show(fig)
+    sent = _sent(plot)
+    assert _decoded(sent["data"]) == plotly_json["data"]  # type: ignore[index]
+    layout = {k: v for k, v in sent["layout"].items() if k != "datarevision"}
+    assert layout == plotly_json["layout"]  # type: ignore[index]
+    assert "datarevision" not in fig.layout.to_plotly_json()

@@ -16,6 +16,7 @@ import viser
 
 from ambit_lab.model import Robot
 from ambit_lab.viz.workbench.config import WorkbenchCfg
+from ambit_lab.viz.workbench.foreground import Foreground
 from ambit_lab.viz.workbench.loop_process import LoopProcesses
 from ambit_lab.viz.workbench.tab import Tab
 from ambit_lab.viz.workbench_data import WorkbenchData
@@ -30,6 +31,7 @@ class Workbench:
     Attributes:
         loops: the closed-loop worker processes the tabs share (None: closed loops run on
             each tab's job thread, ``WorkbenchCfg.closed_loop_processes``).
+        foreground: the tabs' shared gate: answers first, background work after.
         on_session: called with each new tab (tests, scripts).
     """
 
@@ -37,6 +39,7 @@ class Workbench:
     data: WorkbenchData
     cfg: WorkbenchCfg
     loops: LoopProcesses | None = None
+    foreground: Foreground = field(default_factory=Foreground)
     sessions: dict[int, Tab] = field(default_factory=dict)
     on_session: list[Callable[[Tab], None]] = field(default_factory=list)
 
@@ -73,12 +76,14 @@ def setup(
     if cfg.switch_interval_s is not None:
         sys.setswitchinterval(cfg.switch_interval_s)
     loops = LoopProcesses(robot.name, cfg.loop_nice) if cfg.closed_loop_processes else None
-    wb = Workbench(server, WorkbenchData(robot, data), cfg, loops)
+    wb = Workbench(
+        server, WorkbenchData(robot, data), cfg, loops, Foreground(enabled=cfg.answers_first)
+    )
     server.gui.configure_theme(control_width="large")
 
     @server.on_client_connect
     def _(client: viser.ClientHandle) -> None:
-        tab = Tab(client, wb.data, cfg, wb.loops)
+        tab = Tab(client, wb.data, cfg, wb.loops, wb.foreground)
         wb.sessions[client.client_id] = tab
         if cfg.gc_freeze:
             gc.freeze()  # the new tab's long-lived objects too (no collection: no pause)

@@ -264,8 +264,7 @@ class ClosedLoopPanel:
             cl.b1, cl.status = b1, "done"
             tab.gui.closed_loop.show(cl)
             tab.state.execution = ours.execution  # the main robot plays ours
-            tab._show_execution()
-            tab.seek(0.0)
+        tab.play_from_job(ours.execution)  # its figure built off the lock, answers first
 
     def _still_shown(self, task: Task) -> bool:
         """The tab still shows ``task`` (else the run's results are dropped: "task changed")."""
@@ -309,10 +308,10 @@ class ClosedLoopPanel:
         self._ghost_shown = True
         self.tab.scene.painter.submit("closed_loop_b1", paint)
 
-    def overlay(self, fig: go.Figure) -> go.Figure:
-        """The execution figure, with B1's hand errors beside ours while :attr:`playing`."""
+    def beside(self) -> Execution | None:
+        """B1's execution, shown beside ours while :attr:`playing` (else None)."""
         b1 = self.state.b1
-        return b1_overlay(fig, b1.execution) if self.playing and b1 is not None else fig
+        return b1.execution if self.playing and b1 is not None else None
 
 
 __all__ = [

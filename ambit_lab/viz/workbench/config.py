@@ -55,6 +55,9 @@ class WorkbenchCfg:
             work holds the GIL, each hand-over waits up to one interval (5 ms by default).
             Measured by the load check: 1 ms made "Add keep-out box" under load slower
             (median 38-70 ms against 7-23 ms at 5 ms), so it is left alone by default.
+        answers_first: while any tab answers its user (a GUI callback), the background work
+            of every tab (scene painters, figures, the tail of a closed loop) waits
+            (:mod:`~ambit_lab.viz.workbench.foreground`); False: it competes for the GIL.
         gc_freeze: the objects alive once the data is loaded, and once each tab is made, are
             moved to the collector's permanent generation
             (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
@@ -74,6 +77,7 @@ class WorkbenchCfg:
     closed_loop_processes: bool = True
     loop_nice: int = WORKER_NICE
     switch_interval_s: float | None = None
+    answers_first: bool = True
     gc_freeze: bool = True
 
 

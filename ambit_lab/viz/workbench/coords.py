@@ -72,6 +72,8 @@ class CoordsPanel:
         waist_joint_names: the waist group's joints (the last two subplots' titles).
         select: the tab's action selecting candidate k.
         submit: ``submit(key, fn)`` of the worker that builds and sends the figure.
+        gate: passed between building the figure and sending it (answers first); returns
+            the time it waited [s].
     """
 
     def __init__(
@@ -80,10 +82,12 @@ class CoordsPanel:
         waist_joint_names: tuple[str, ...],
         select: Callable[[int], None],
         submit: Callable[[str, Callable[[], None]], None],
+        gate: Callable[[], float] | None = None,
     ) -> None:
         self.names = coord_names(waist_joint_names)
         self.select = select
         self.submit = submit
+        self.gate = gate
         self._quiet = False
         self._key: tuple[int, int] | None = None  # (fan number, draw) of the data revision
         self._fan: object = None  # the fan shown (held: its number stays its own)
@@ -163,14 +167,16 @@ class CoordsPanel:
             if self._sample_points is None or self._sample_points[0] != key[1]:
                 self._sample_points = (key[1], None if samples is None else curve_points(samples))
             points = (self._oracle_points[1], self._sample_points[1])
-            self.plot.show(coordinate_figure(oracle, samples, self.names, revision, points=points))
+            figure = coordinate_figure(oracle, samples, self.names, revision, points=points)
+            waited = self.gate() if self.gate is not None else 0.0  # [s]
+            self.plot.show(figure)
             st.coords = CoordsState(
                 figures=st.coords.figures + 1,
                 revision=revision,
                 struck=~mask,
                 selected=selected,
                 n_samples=0 if samples is None else len(samples.labels),
-                build_ms=1e3 * (time.perf_counter() - t0),
+                build_ms=1e3 * (time.perf_counter() - t0 - waited),
             )
 
         self.submit("coords", build)

@@ -79,6 +79,7 @@ class TabScene:
         support_polygon_xy: (P, 2) support polygon at home [m].
         cfg: how to draw.
         on_box_moved: called with (label, centre (3,)) when a keep-out box's gizmo is dragged.
+        gate: the painter passes it before each batch (other tabs' answers first).
     """
 
     def __init__(
@@ -88,12 +89,13 @@ class TabScene:
         support_polygon_xy: np.ndarray,
         cfg: WorkbenchCfg,
         on_box_moved: Callable[[str, tuple[float, float, float]], None],
+        gate: Callable[[], object] | None = None,
     ) -> None:
         self.api = api
         self.robot_model = robot
         self.cfg = cfg
         self.on_box_moved = on_box_moved
-        self.painter = ScenePainter(api, cfg.scene_delay_s)
+        self.painter = ScenePainter(api, cfg.scene_delay_s, gate)  # gate: answers first
         scene = api.scene
         scene.configure_default_lights(cast_shadow=cfg.shadows)
         # 1.6 m around the feet, no shadow plane: a 3 m grid cost ~17 ms a frame in software WebGL

@@ -15,6 +15,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import viser
@@ -35,13 +36,14 @@ from ambit_lab.planner.fan import (
 from ambit_lab.tasks import Task, load_task_file, read_shard, task_from_dict, task_to_dict
 from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.playback import Execution, execution_figure
-from ambit_lab.viz.plot_cursor import TimeCursor
+from ambit_lab.viz.plot_cursor import TimeCursor, figure_dict
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.workbench.author_panel import AuthorPanel
 from ambit_lab.viz.workbench.clock import PlaybackClock
-from ambit_lab.viz.workbench.closed_loop import ClosedLoopPanel
+from ambit_lab.viz.workbench.closed_loop import ClosedLoopPanel, b1_overlay
 from ambit_lab.viz.workbench.config import WorkbenchCfg
 from ambit_lab.viz.workbench.coords import CoordsPanel, sample_verdicts
+from ambit_lab.viz.workbench.foreground import Foreground
 from ambit_lab.viz.workbench.gui import TabGui, empty_figure
 from ambit_lab.viz.workbench.hwlog import HardwareLogPanel
 from ambit_lab.viz.workbench.jobs import HeavyJobs, JobCancelledError
@@ -66,11 +68,15 @@ class Tab:
         data: WorkbenchData,
         cfg: WorkbenchCfg | None = None,
         loops: LoopProcesses | None = None,
+        foreground: Foreground | None = None,
     ) -> None:
         self.api = api
         self.data = data
         self.cfg = cfg or WorkbenchCfg()
         self.loops = loops  # the server's closed-loop worker processes (None: on the job thread)
+        # the server's gate: any tab's answer first, then this tab's background work
+        self.foreground = foreground or Foreground(enabled=self.cfg.answers_first)
+        gate = self.foreground.wait
         self.lock = threading.RLock()
         self.closed = False
         rob = data.robot
@@ -83,10 +89,12 @@ class Tab:
         indices = data.episode_indices
         labels = [data.episode_label(i) for i in indices]
         self._label_to_episode = dict(zip(labels, indices, strict=True))
-        self.scene = TabScene(api, rob, data.support_polygon_xy, self.cfg, self.move_box)
-        self.scene.fan_view.on_pick(self.select)  # a click on a curve selects its candidate
+        self.scene = TabScene(
+            api, rob, data.support_polygon_xy, self.cfg, self.answering(self.move_box), gate
+        )
+        self.scene.fan_view.on_pick(self.answering(self.select))  # a click on a curve selects
         self.gui = TabGui(api, self, labels)
-        self.jobs = KeyedWorker("tab-jobs")
+        self.jobs = KeyedWorker("tab-jobs", gate=gate)
         self.heavy = HeavyJobs(self.jobs, self.state.job, self.lock, self.gui.job.show)
         self.closed_loop = ClosedLoopPanel(self)
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
@@ -94,16 +102,16 @@ class Tab:
         self.author = AuthorPanel(self)  # Author task: waypoint gizmos, times, save / open
         self.shifts = ShiftPanel(self)  # shift presets in the Constraints folder
         # -- the strategy-coordinate panel, the hardware-log viewer, the plots' time cursor
-        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.15)  # figures after the scene
+        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.15, gate=gate)  # after the scene
         waist = tuple(rob.index.joint_names[i] for i in rob.index.groups["waist"])
-        self.coords = CoordsPanel(api, waist, self.select, self.plot_jobs.submit)
+        self.coords = CoordsPanel(api, waist, self.select, self.plot_jobs.submit, gate)
         self.hwlog = HardwareLogPanel(self)
         self.cursor = TimeCursor(  # a cursor move is small: it does not wait for the delay
             [self.gui.exec_plot, self.coords.plot, self.hwlog.plot],
             lambda key, fn: self.plot_jobs.submit(key, fn, urgent=True),
             period_s=self.cfg.cursor_period_s,
         )
-        self.scene.waist.on_pick(self.select)  # a click on a waist curve selects too
+        self.scene.waist.on_pick(self.answering(self.select))  # a waist curve's click too
         if indices:
             self.load_episode(indices[0])  # its task's samples are drawn ahead (warming the model)
 
@@ -113,6 +121,15 @@ class Tab:
             f"Tab(episode={st.episode_index}, tolerance={st.tolerance!r}, "
             f"constraints={len(st.constraints)}, samples={st.sample.n_drawn})"
         )
+
+    def answering(self, action: Callable[..., None]) -> Callable[..., None]:
+        """``action`` as a callback that answers a user: other tabs' background work waits."""
+
+        def answer(*args: Any) -> None:
+            with self.foreground.answering():
+                action(*args)
+
+        return answer
 
     @property
     def fan(self) -> Fan | None:
@@ -530,16 +547,54 @@ class Tab:
 
     # -- execution and playback ----------------------------------------------------------------
     def _show_execution(self) -> None:
+        """Show the execution's figure and note (with the lock held)."""
+        if (what := self._execution_shown()) is not None:
+            self._show_execution_parts(self._execution_parts(*what))
+
+    def _execution_shown(
+        self,
+    ) -> tuple[Execution, Task, str, float | None, Execution | None] | None:
+        """What the execution panel shows (read under the lock): the execution, its task, the
+        tolerance, t_sat [s] and B1's execution beside it (None: none); None: no execution."""
         st = self.state
         ex, task = st.execution, st.task
         if ex is None or task is None or st.episode is None:
-            return
-        series = self.data.series(task, ex)
-        fig = execution_figure(series, st.tolerance, st.episode.meta.get("t_sat_s"), ex.t_rec_s)
-        fig = self.closed_loop.overlay(fig)  # B1's hand errors beside ours after a closed loop
+            return None
+        t_sat = st.episode.meta.get("t_sat_s")
+        return ex, task, st.tolerance, t_sat, self.closed_loop.beside()
+
+    def _execution_parts(
+        self, ex: Execution, task: Task, tol: str, t_sat: float | None, b1: Execution | None
+    ) -> tuple[dict[str, Any], str]:
+        """The execution's figure (plotly JSON) and note (any thread: no state read)."""
+        fig = execution_figure(self.data.series(task, ex), tol, t_sat, ex.t_rec_s)
+        if b1 is not None:
+            fig = b1_overlay(fig, b1)  # B1's hand errors beside ours after a closed loop
         note = f", stopped at {ex.t_end_s:.2f} s" if ex.stopped_early else ""
-        st.notes["execution"] = f"{ex.label}{note}"
-        self.gui.show_execution(st.notes["execution"], fig)
+        return figure_dict(fig), f"{ex.label}{note}"
+
+    def _show_execution_parts(self, parts: tuple[dict[str, Any], str]) -> None:
+        self.state.notes["execution"] = parts[1]
+        self.gui.show_execution(parts[1], parts[0])
+
+    def play_from_job(self, ex: Execution) -> None:
+        """Show the execution ``ex`` (set in the state by a job) and put the clock at 0, from
+        the job's thread: its figure (30-60 ms of pure Python) is built without the tab's
+        lock, after the gate (other tabs' answers first); nothing is shown when the tab has
+        moved on to another execution meanwhile."""
+        self.foreground.wait()
+        with self.lock:
+            what = self._execution_shown()
+        if what is None or what[0] is not ex:
+            return
+        parts = self._execution_parts(*what)
+        self.foreground.wait()
+        with self.lock:
+            now = self._execution_shown()
+            same = now is not None and all(a is b for a, b in zip(now, what, strict=True))
+            if same and not self.closed:  # (the same execution, tolerance and B1)
+                self._show_execution_parts(parts)
+                self.seek(0.0)
 
     def seek(self, t_s: float) -> None:
         """Show the execution at time ``t_s`` [s] (clamped to the task)."""

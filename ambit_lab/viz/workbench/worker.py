@@ -35,11 +35,16 @@ class KeyedWorker:
         name: the thread's name.
         delay_s: how long after the first pending submission a batch starts [s] (work that
             arrives meanwhile joins it).
+        gate: called before each piece of work (e.g. :meth:`~ambit_lab.viz.workbench.
+            foreground.Foreground.wait`: other tabs' answers first); None: no gate.
     """
 
-    def __init__(self, name: str, delay_s: float = 0.0) -> None:
+    def __init__(
+        self, name: str, delay_s: float = 0.0, gate: Callable[[], object] | None = None
+    ) -> None:
         self.name = name
         self.delay_s = delay_s
+        self.gate = gate
         self._pending: OrderedDict[str, Callable[[], None]] = OrderedDict()
         self._urgent = False  # a pending submission asked not to wait for the delay
         self._cv = threading.Condition()
@@ -79,10 +84,13 @@ class KeyedWorker:
             self._pending.clear()
             self._cv.notify_all()
 
-    def run_batch(self, batch: list[Callable[[], None]]) -> None:
-        """Run one batch (override to wrap it); an exception is logged, not raised."""
+    def run_batch(self, batch: list[Callable[[], None]], gated: bool = True) -> None:
+        """Run one batch (override to wrap it), passing the gate before each piece of work
+        (``gated``); an exception is logged, not raised."""
         for fn in batch:
             try:
+                if gated and self.gate is not None:
+                    self.gate()
                 fn()
             except Exception:  # one bad piece of work must not stop the worker
                 log.exception("%s: work failed", self.name)
@@ -113,15 +121,24 @@ class ScenePainter(KeyedWorker):
     Args:
         api: the tab's client handle (or a server, in tests).
         delay_s: the delay [s]; it lets the GUI's own batch reach the browser and be painted.
+        gate: passed once before each batch, not inside it: the batch is one ``atomic()``
+            block, which holds back every message of the tab, its answers too.
     """
 
-    def __init__(self, api: viser.ViserServer | viser.ClientHandle, delay_s: float = 0.06) -> None:
+    def __init__(
+        self,
+        api: viser.ViserServer | viser.ClientHandle,
+        delay_s: float = 0.06,
+        gate: Callable[[], object] | None = None,
+    ) -> None:
         self.api = api
-        super().__init__("scene-painter", delay_s)
+        super().__init__("scene-painter", delay_s, gate)
 
-    def run_batch(self, batch: list[Callable[[], None]]) -> None:
+    def run_batch(self, batch: list[Callable[[], None]], gated: bool = True) -> None:
+        if gated and self.gate is not None:
+            self.gate()
         with self.api.atomic():
-            super().run_batch(batch)
+            super().run_batch(batch, gated=False)
         self.api.flush()
 
 

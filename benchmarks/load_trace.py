@@ -1,0 +1,145 @@
+"""Where an edit's time goes under load (``bench_app_load.py --trace``): a timeline of the server
+process, to set beside each slow edit.
+
+Recorded in the server's process, on one clock (``time.perf_counter``: ``CLOCK_MONOTONIC``, the
+same in the users' processes):
+
+- ``work``: each batch a tab's :class:`~ambit_lab.viz.workbench.worker.KeyedWorker` runs (its
+  thread's name: ``scene-painter``, ``tab-jobs`` ...), start and end;
+- ``gate``: each time background work waited for an answer (:mod:`~ambit_lab.viz.workbench.
+  foreground`);
+- ``callback``: each callback viser runs on its thread pool (GUI events: the users' clicks and
+  edits), start and end;
+- ``gil``: a thread that sleeps 1 ms over and over; when it wakes more than ``LAG_S`` late, the
+  interpreter was held by other threads (or the process was off the cores) for that long;
+- ``loop``: the same on viser's event loop (the thread that sends every tab's messages).
+
+:func:`explain` sets each slow edit (its send time and duration, from the users) against the
+spans that overlap it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ambit_lab.viz.workbench.foreground import Foreground
+from ambit_lab.viz.workbench.worker import KeyedWorker
+
+LAG_S = 0.002  # a heartbeat this late is recorded [s]
+TICK_S = 0.001  # the heartbeats' sleep [s]
+
+
+def _name(fn: Callable[..., Any]) -> str:
+    """A callable's qualified name, a lambda's with the line it was written on."""
+    name = getattr(fn, "__qualname__", type(fn).__name__).replace(".<locals>", "")
+    code = getattr(fn, "__code__", None)
+    return f"{name}:{code.co_firstlineno}" if code is not None and "lambda" in name else name
+
+
+@dataclass
+class Trace:
+    """Spans ``(kind, name, t0, t1)`` [s, perf_counter] recorded while installed."""
+
+    spans: list[tuple[str, str, float, float]] = field(default_factory=list)
+    _stop: threading.Event = field(default_factory=threading.Event)
+    _undo: list[Callable[[], None]] = field(default_factory=list)
+
+    def add(self, kind: str, name: str, t0: float, t1: float) -> None:
+        self.spans.append((kind, name, t0, t1))  # (list.append is atomic)
+
+    def install(self, server: Any, foreground: Foreground | None = None) -> Trace:
+        """Record the workers' batches, viser's callbacks and both heartbeats of ``server``,
+        and the waits of its tabs' ``foreground`` gate."""
+        trace = self
+        run_batch = KeyedWorker.run_batch
+
+        def traced_batch(
+            worker: KeyedWorker, batch: list[Callable[[], None]], gated: bool = True
+        ) -> None:
+            t0 = time.perf_counter()
+            try:
+                run_batch(worker, batch, gated)
+            finally:
+                names = ",".join(_name(fn) for fn in batch)
+                trace.add("work", f"{worker.name}: {names}", t0, time.perf_counter())
+
+        KeyedWorker.run_batch = traced_batch  # type: ignore[method-assign]
+        self._undo.append(lambda: setattr(KeyedWorker, "run_batch", run_batch))
+
+        if foreground is not None:
+            foreground.on_wait = lambda t0, t1: trace.add("gate", "waited", t0, t1)
+            self._undo.append(lambda: setattr(foreground, "on_wait", None))
+
+        pool = server._thread_executor
+        submit = pool.submit
+
+        def traced_submit(fn: Callable[..., Any], /, *args: Any, **kw: Any) -> Any:
+            name = _name(fn)
+
+            def run() -> Any:
+                t0 = time.perf_counter()
+                try:
+                    return fn(*args, **kw)
+                finally:
+                    trace.add("callback", name, t0, time.perf_counter())
+
+            return submit(run)
+
+        pool.submit = traced_submit
+        self._undo.append(lambda: setattr(pool, "submit", submit))
+
+        def gil_beat() -> None:
+            while not self._stop.is_set():
+                t0 = time.perf_counter()
+                time.sleep(TICK_S)
+                t1 = time.perf_counter()
+                if t1 - t0 - TICK_S > LAG_S:
+                    self.add("gil", "late", t0 + TICK_S, t1)
+
+        threading.Thread(target=gil_beat, name="trace-gil", daemon=True).start()
+
+        async def loop_beat() -> None:
+            while not self._stop.is_set():
+                t0 = time.perf_counter()
+                await asyncio.sleep(TICK_S)
+                t1 = time.perf_counter()
+                if t1 - t0 - TICK_S > LAG_S:
+                    self.add("loop", "late", t0 + TICK_S, t1)
+
+        asyncio.run_coroutine_threadsafe(loop_beat(), server._event_loop)
+        return self
+
+    def uninstall(self) -> None:
+        self._stop.set()
+        for undo in reversed(self._undo):
+            undo()
+        self._undo.clear()
+
+    def overlapping(self, t0: float, t1: float) -> list[tuple[str, str, float, float]]:
+        """The spans that overlap [t0, t1], their start and end relative to t0 [ms]."""
+        return [
+            (k, n, 1e3 * (a - t0), 1e3 * (b - t0))
+            for k, n, a, b in list(self.spans)
+            if a < t1 and b > t0
+        ]
+
+
+def explain(trace: Trace, edits: list[tuple[str, float, float]], single_ms: float) -> list[str]:
+    """One paragraph per edit slower than twice ``single_ms``: ``edits`` are ``(what, sent at [s],
+    took [ms])``; lists what overlapped it, and a summary of all edits' overlaps."""
+    out = []
+    for what, sent, ms in edits:
+        if ms <= 2.0 * single_ms:
+            continue
+        spans = trace.overlapping(sent, sent + ms / 1e3)
+        out.append(f"{what}: {ms:.1f} ms (x{ms / single_ms:.1f})")
+        out += [f"    {k:8s} {n:70.70s} {a:7.1f} .. {b:7.1f} ms" for k, n, a, b in spans]
+    return out
+
+
+__all__ = ["Trace", "explain"]

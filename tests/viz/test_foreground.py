@@ -1,0 +1,110 @@
+"""The answers-first gate: background work waits while any tab answers and for the grace
+after, never longer than its bound; the tabs' workers pass it (a painter before its atomic
+batch, not inside it)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+import viser
+
+from ambit_lab.viz.workbench.foreground import Foreground
+from ambit_lab.viz.workbench.worker import KeyedWorker, ScenePainter
+
+
+def test_wait_returns_at_once_when_no_one_answers() -> None:
+    gate = Foreground(grace_s=0.05)
+    t0 = time.monotonic()
+    assert gate.wait() == 0.0
+    assert time.monotonic() - t0 < 0.01
+    assert gate.stats.waits == 0
+
+
+def test_background_waits_for_the_answer_and_its_grace() -> None:
+    """A checkpoint reached during an answer returns once the answer has ended and its grace
+    has passed, not before."""
+    gate = Foreground(grace_s=0.05, max_wait_s=5.0)
+    ended: list[float] = []
+    passed: list[float] = []
+    entered = threading.Event()
+
+    def answer() -> None:
+        with gate.answering():
+            entered.set()
+            time.sleep(0.1)
+        ended.append(time.monotonic())
+
+    t = threading.Thread(target=answer)
+    t.start()
+    entered.wait(1.0)
+    waited = gate.wait()
+    passed.append(time.monotonic())
+    t.join()
+    assert passed[0] >= ended[0] + 0.045  # the grace, too (clock slack: 5 ms)
+    assert 0.1 <= waited < 1.0
+    assert gate.stats.waits == 1 and gate.stats.answers == 1
+
+
+def test_wait_is_bounded_by_max_wait() -> None:
+    """An answer that never ends delays background work by max_wait_s, no more."""
+    gate = Foreground(max_wait_s=0.1)
+    with gate.answering():
+        t0 = time.monotonic()
+        gate.wait()
+        dt = time.monotonic() - t0
+    assert 0.09 <= dt < 0.5
+
+
+def test_answers_nest_and_a_disabled_gate_never_waits() -> None:
+    gate = Foreground(grace_s=0.0, max_wait_s=1.0)
+    with gate.answering():
+        with gate.answering():
+            pass
+        assert gate.answering_now  # the outer answer still runs
+    assert not gate.answering_now
+    off = Foreground(enabled=False)
+    with off.answering():
+        assert off.wait() == 0.0
+
+
+def test_bad_durations_are_refused() -> None:
+    with pytest.raises(ValueError, match="durations >= 0"):
+        Foreground(grace_s=-1.0)
+
+
+def test_a_worker_runs_its_work_after_the_answer() -> None:
+    """Work submitted to a gated worker during an answer starts only after it ended."""
+    gate = Foreground(grace_s=0.0, max_wait_s=5.0)
+    w = KeyedWorker("test", gate=gate.wait)
+    ran: list[float] = []
+    with gate.answering():
+        w.submit("x", lambda: ran.append(time.monotonic()))
+        time.sleep(0.1)
+        assert not ran
+        ended = time.monotonic()
+    assert w.wait_idle(5.0)
+    assert ran and ran[0] >= ended
+    w.close()
+
+
+def test_a_painter_passes_the_gate_before_its_atomic_batch(server: viser.ViserServer) -> None:
+    """The painter waits at the gate once, before the batch: inside ``atomic()`` no message of
+    the tab would leave, its own answers included."""
+    gate = Foreground(grace_s=0.0, max_wait_s=5.0)
+    calls: list[str] = []
+
+    def counting_wait() -> float:
+        calls.append("gate")
+        return gate.wait()
+
+    p = ScenePainter(server, delay_s=0.05, gate=counting_wait)  # (one batch of the three)
+    with gate.answering():
+        for key in "abc":
+            p.submit(key, lambda k=key: calls.append(k))  # type: ignore[misc]
+        time.sleep(0.1)
+        assert "a" not in calls
+    assert p.wait_idle(5.0)
+    assert calls[0] == "gate" and sorted(calls[1:]) == ["a", "b", "c"]
+    p.close()
