@@ -12,7 +12,7 @@ EXT_STAMP   := $(BUILD)/fastqp/.built
 # test processes (pytest-xdist; one test file per process at a time: its fixtures stay shared)
 TEST_WORKERS ?= 2
 
-.PHONY: setup ext browser test lint format bench workbench lab clean
+.PHONY: setup ext browser test lint format bench workbench lab g1-small clean
 
 setup: $(STAMP) $(EXT_STAMP)
 
@@ -73,6 +73,33 @@ bench: setup
 
 workbench: setup
 	$(BIN)/ambit app --robot r1 --data data/r1_demo
+
+# The G1 replication at the small scale (results/g1/README.md), hours on two cores: 1000 oracle
+# episodes, the four models (two at a time), the held-out set, then E4 (3 seeds), E1/E2 and E3.
+# Run it again after a stop: the oracle and the experiments resume, trained models are kept.
+G1_RUN    ?= runs/e0_g1_1000
+G1_MODELS ?= runs/models/g1_1000
+G1_TRAIN  := --data $(G1_RUN)/oracle --shard $(G1_RUN)/shard --seed 0 --epochs 60 --patience 8 \
+             --threads 1 --batch-size 512
+G1_EXP    := --robot g1 --scale small --ckpt-dir $(G1_MODELS) --heldout data/heldout/g1_main.json \
+             --tuned results/tune/tuned.json --workers 2
+g1-small: setup
+	$(BIN)/ambit exp run e0 --robot g1 --scale small --out $(G1_RUN) --workers 2
+	mkdir -p $(G1_MODELS)
+	( test -f $(G1_MODELS)/cvae.pt || $(BIN)/ambit train --model cvae $(G1_TRAIN) --out $(G1_MODELS)/cvae.pt ) & \
+	( test -f $(G1_MODELS)/cvae_nopreview.pt || $(BIN)/ambit train --model cvae --no-preview $(G1_TRAIN) \
+	    --out $(G1_MODELS)/cvae_nopreview.pt ) & wait
+	( test -f $(G1_MODELS)/flow.pt || $(BIN)/ambit train --model flow $(G1_TRAIN) --out $(G1_MODELS)/flow.pt ) & \
+	( test -f $(G1_MODELS)/regressor.pt || $(BIN)/ambit train --model regressor $(G1_TRAIN) \
+	    --out $(G1_MODELS)/regressor.pt ) & wait
+	test -f $(G1_MODELS)/cvae.pt && test -f $(G1_MODELS)/cvae_nopreview.pt && test -f $(G1_MODELS)/flow.pt \
+	    && test -f $(G1_MODELS)/regressor.pt
+	$(BIN)/ambit exp heldout --data $(G1_RUN)/oracle --ckpt $(G1_MODELS)/cvae.pt --out data/heldout/g1_main.json
+	$(BIN)/ambit exp run e4 $(G1_EXP) --seeds 3 --rows ours,nopreview_soft,b1,b1_cap0.25,b1_cap0.4 \
+	    --out runs/e4_g1_1000
+	$(BIN)/ambit exp run e1e2 --robot g1 --scale small --data $(G1_RUN)/oracle --ckpt-dir $(G1_MODELS) \
+	    --out runs/e1e2_g1_1000 --workers 2
+	$(BIN)/ambit exp run e3 $(G1_EXP) --out runs/e3_g1_1000
 
 # JupyterLab on notebooks/: the jupytext percent scripts (*.py) open as notebooks (jupytext's
 # contents manager and lab extension, installed with jupytext); outputs stay out of git

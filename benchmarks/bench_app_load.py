@@ -28,10 +28,12 @@ episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
-[--loop-nice N] [--no-answers-first] [--trace PATH]``;
+[--loop-nice N] [--no-answers-first] [--ab-period-s S] [--trace PATH]``;
 ``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
 overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the tabs'
-background work compete with the answers (``WorkbenchCfg.answers_first``);
+background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
+turns the gate on and off every S seconds of the load phase and reports both arms
+(``answers_first_ab``; the bar's counts are then those of both arms together);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -50,6 +52,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import load_trace
+import numpy as np
 import tyro
 import wire_users
 from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
@@ -332,6 +335,7 @@ def run_wire(
     loop_nice: int | None = None,
     trace: Path | None = None,
     answers_first: bool = True,
+    ab_period_s: float = 0.0,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
@@ -369,6 +373,7 @@ def run_wire(
             time.sleep(0.01)
         _log("closed loop running; five users editing")
         tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
+        ab = Alternation(wb.foreground, ab_period_s) if ab_period_s else None
         kinds = {p.pid: "wire_users" for p, _, _ in users}
         kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
         cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
@@ -377,6 +382,7 @@ def run_wire(
         loaded = [_result(c) for _, c, _ in users[:5]]
         load_s = time.perf_counter() - t0
         cpu_load = cpu_used(cpu0, cpu_snapshot(kinds), load_s)
+        extra = {} if ab is None else {"answers_first_ab": ab.stop(single, loaded)}
         if tracer is not None and trace is not None:
             tracer.uninstall()
             _write_trace(trace, tracer, single, loaded)
@@ -386,7 +392,66 @@ def run_wire(
         leaks = _leaks([t for _, _, t in users], [u.pop("text") for u in [*loaded, looped]])
         for p, _, _ in users:
             p.join(30.0)
-    return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, {})
+    return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, extra)
+
+
+class Alternation:
+    """The answers-first gate turned on and off every ``period_s`` during the load phase, so
+    that both arms meet the same machine (its noise varies from minute to minute here): each
+    edit counts for the arm that was on when it left."""
+
+    def __init__(self, gate: Any, period_s: float) -> None:
+        self.gate, self.period_s = gate, period_s
+        self.switches: list[tuple[float, bool]] = [(time.perf_counter(), True)]
+        gate.enabled = True
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while not self._stop.wait(self.period_s):
+            on = not self.gate.enabled
+            self.gate.enabled = on
+            self.switches.append((time.perf_counter(), on))
+
+    def _on_at(self, t: float) -> bool:
+        on = self.switches[0][1]
+        for at, state in self.switches:
+            if at > t:
+                break
+            on = state
+        return on
+
+    def stop(self, single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict[str, Any]:
+        """Stop alternating (the gate left on); per arm: edits, within 2x, median and worst
+        ratio to the single-tab median."""
+        self._stop.set()
+        self._thread.join()
+        self.gate.enabled = True
+        ratios: dict[str, list[float]] = {"on": [], "off": []}
+        times: dict[str, list[float]] = {"on": [], "off": []}
+        for res in loaded:
+            for e in EDITS:
+                for at, ms in zip(res[f"{e}_at"], res[e], strict=True):
+                    arm = "on" if self._on_at(at) else "off"
+                    ratios[arm].append(ms / median(single[e]))
+                    times[arm].append(ms)
+        return {
+            "period_s": self.period_s,
+            "switches": len(self.switches),
+            **{
+                arm: {
+                    "edits": len(r),
+                    "within_2x": sum(x <= 2.0 for x in r),
+                    "median_ratio": median(r) if r else None,
+                    "worst_ratio": max(r) if r else None,
+                    "ms_median": median(times[arm]) if r else None,
+                    "ms_p95": float(np.percentile(times[arm], 95)) if r else None,
+                    "ms_max": max(times[arm]) if r else None,
+                }
+                for arm, r in ratios.items()
+            },
+        }
 
 
 def _write_trace(
@@ -502,6 +567,7 @@ def main(
     out: Path | None = None,
     trace: Path | None = None,
     answers_first: bool = True,
+    ab_period_s: float = 0.0,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
     the medians, ratios and the leak check (``--write``: also to ``out``, default
@@ -520,6 +586,7 @@ def main(
             loop_nice,
             trace,
             answers_first,
+            ab_period_s,
         )
     else:
         r = run_browser(reps, rounds, vp, face_ratio, answers_first)
@@ -598,6 +665,16 @@ def main(
     )
     print(f"cores used, single tab: {cpu_single}")
     print(f"cores used, under load: {cpu_load}")
+    if "answers_first_ab" in r.extra:
+        ab = r.extra["answers_first_ab"]
+        for arm in ("on", "off"):
+            a = ab[arm]
+            print(
+                f"answers first {arm:3s}: {a['within_2x']}/{a['edits']} within 2x, median "
+                f"x{a['median_ratio'] or 0:.2f}, worst x{a['worst_ratio'] or 0:.2f}; "
+                f"{a['ms_median'] or 0:.1f} ms median, p95 {a['ms_p95'] or 0:.1f}, "
+                f"max {a['ms_max'] or 0:.1f}"
+            )
 
 
 if __name__ == "__main__":

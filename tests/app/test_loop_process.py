@@ -8,8 +8,15 @@ import os
 import pytest
 
 from ambit_lab.model import load_robot
-from ambit_lab.viz.workbench.loop_process import WORKER_NICE, InThread, LoopProcesses
+from ambit_lab.viz.workbench.loop_process import WORKER_NICE, InThread, LoopProcesses, LoopWorker
 from tests.planner.conftest import reach_task
+
+
+def _pid(w: LoopWorker) -> int:
+    """A started worker's process id."""
+    pid = w.proc.pid
+    assert pid is not None
+    return int(pid)
 
 
 @pytest.mark.slow
@@ -19,7 +26,7 @@ def test_worker_is_niced_and_answers_as_in_thread() -> None:
     try:
         with loops.worker() as w:
             mine = os.getpriority(os.PRIO_PROCESS, 0)
-            assert os.getpriority(os.PRIO_PROCESS, w.proc.pid) == min(19, mine + WORKER_NICE)
+            assert os.getpriority(os.PRIO_PROCESS, _pid(w)) == min(19, mine + WORKER_NICE)
             t_sat = w.t_sat_s(task)
         assert t_sat == pytest.approx(InThread(load_robot("r1")).t_sat_s(task), abs=1e-9)
     finally:
@@ -31,6 +38,6 @@ def test_worker_at_server_priority_when_nice_is_zero() -> None:
     loops = LoopProcesses("r1", nice=0)
     try:
         with loops.worker() as w:
-            assert os.getpriority(os.PRIO_PROCESS, w.proc.pid) == os.getpriority(os.PRIO_PROCESS, 0)
+            assert os.getpriority(os.PRIO_PROCESS, _pid(w)) == os.getpriority(os.PRIO_PROCESS, 0)
     finally:
         loops.close()

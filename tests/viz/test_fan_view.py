@@ -45,7 +45,9 @@ def test_violation_mesh_rings_the_violating_stretches_exactly() -> None:
     viol[0, 10:14] = True  # one stretch: segments 9..13 (the sample before, the one after)
     viol[2, [30, 50]] = True  # two isolated samples: two segments each
     sides, r = 5, 0.004
-    v, f = violation_mesh(p, viol, r, sides)
+    mesh = violation_mesh(p, viol, r, sides)
+    assert mesh is not None
+    v, f = mesh
     seg = viol[:, 1:] | viol[:, :-1]
     assert seg.sum() == 5 + 2 + 2
     assert len(f) == 2 * sides * seg.sum()
@@ -57,5 +59,7 @@ def test_violation_mesh_rings_the_violating_stretches_exactly() -> None:
     assert f.min() == 0 and f.max() == len(v) - 1
     assert violation_mesh(p, np.zeros_like(viol), r, sides) is None
     still = np.repeat(p[:1, :1], 60, axis=1)  # a curve that does not move: no NaN
-    v, _ = violation_mesh(still, viol[:1], r, sides)
+    mesh = violation_mesh(still, viol[:1], r, sides)
+    assert mesh is not None
+    v, _ = mesh
     assert np.isfinite(v).all()

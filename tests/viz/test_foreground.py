@@ -62,11 +62,25 @@ def test_answers_nest_and_a_disabled_gate_never_waits() -> None:
     with gate.answering():
         with gate.answering():
             pass
-        assert gate.answering_now  # the outer answer still runs
-    assert not gate.answering_now
+        assert gate.answering_now()  # the outer answer still runs
+    assert not gate.answering_now()
     off = Foreground(enabled=False)
     with off.answering():
         assert off.wait() == 0.0
+
+
+def test_a_tabs_own_answer_does_not_hold_back_its_own_work() -> None:
+    """Tab A's answer holds back B's background work, not A's (A's user waits for it: a
+    "Sample" click's draw); once A's answer and grace are over, B's work goes on."""
+    gate = Foreground(grace_s=0.05, max_wait_s=5.0)
+    a, b = object(), object()
+    with gate.answering(a):
+        assert gate.wait(a) == 0.0
+        assert gate.answering_now(b) and not gate.answering_now(a)
+    t0 = time.monotonic()
+    waited = gate.wait(b)  # A's grace
+    assert 0.03 <= waited <= time.monotonic() - t0 + 1e-3
+    assert not gate.answering_now(b)
 
 
 def test_bad_durations_are_refused() -> None:

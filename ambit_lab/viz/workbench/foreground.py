@@ -6,14 +6,18 @@ lock (the GIL). An edit's answer ("survive: N") is a few milliseconds of work; w
 tab's background work runs (its scene painter, its coordinate plot, the tail of its closed loop:
 figures built in pure Python, 5-60 ms each), the answer gets the interpreter only every other
 switch interval (5 ms) and comes late. The load check (``benchmarks/bench_app_load.py
---trace``) found every edit slower than twice its single-tab time overlapping such work.
+--trace``) found each of the six edits slower than twice their single-tab time in two runs
+overlapping such work: the closed-loop tab's job starting or ending (5 of them), another tab's
+coordinate plot (2).
 
 So the GUI's callbacks hold :meth:`Foreground.answering` while they answer, and the tabs'
 background threads call :meth:`Foreground.wait` before each piece of work (and between the
-stages of long ones): while any tab answers, and for ``grace_s`` after (the answer still has to
-be sent by viser's event loop), they wait, at most ``max_wait_s`` each time (background work is
-delayed, never starved). A wait must never be made while holding a tab's lock or inside a
-client's ``atomic()`` block: the answer may need either.
+stages of long ones): while another tab answers, and for ``grace_s`` after (the answer still has
+to be sent by viser's event loop), they wait, at most ``max_wait_s`` each time (background work
+is delayed, never starved). A tab's own answers do not hold back its own work: that work is
+what the answer started (a "Sample" click's draw), and its user waits for it too. A wait must
+never be made while holding a tab's lock or inside a client's ``atomic()`` block: the answer
+may need either.
 """
 
 from __future__ import annotations
@@ -26,6 +30,14 @@ from dataclasses import dataclass
 
 GRACE_S = 0.015  # background work waits this long after the last answer ended [s]
 MAX_WAIT_S = 0.25  # and never longer than this at one checkpoint [s]
+
+
+_ANYONE = -1  # the owner of answers made without one
+_NO_ONE = -2  # the owner of waits made without one (every answer holds them back)
+
+
+def _waiter(owner: object) -> int:
+    return _NO_ONE if owner is None else id(owner)
 
 
 @dataclass
@@ -62,44 +74,60 @@ class Foreground:
         #: called with (start, end) [s, ``time.perf_counter``] of each wait that blocked
         self.on_wait: Callable[[float, float], None] | None = None
         self._cv = threading.Condition()
-        self._answering = 0
-        self._until = 0.0  # monotonic time the grace of the last answer ends
+        self._answering: dict[int, int] = {}  # answers running, per owner (id)
+        self._until: dict[int, float] = {}  # when the grace of each owner's last answer ends
 
     def __repr__(self) -> str:
         return f"Foreground(enabled={self.enabled}, answering={self._answering}, {self.stats})"
 
-    @property
-    def answering_now(self) -> bool:
-        """An answer is running (or its grace has not ended)."""
-        return self._answering > 0 or time.monotonic() < self._until
+    def answering_now(self, owner: object = None) -> bool:
+        """An answer of another owner than ``owner`` (None: of anyone) runs, or its grace has
+        not ended."""
+        me, now = _waiter(owner), time.monotonic()
+        with self._cv:
+            return self._others_answer(me, now)
+
+    def _others_answer(self, me: int, now: float) -> bool:
+        return any(o != me and n > 0 for o, n in self._answering.items()) or any(
+            o != me and until > now for o, until in self._until.items()
+        )
 
     @contextmanager
-    def answering(self) -> Iterator[None]:
-        """Hold the gate while answering a user (nests; any thread)."""
+    def answering(self, owner: object = None) -> Iterator[None]:
+        """Hold the gate while answering a user of ``owner`` (a tab; None: no one's, which holds
+        back every owner's work); nests; any thread."""
+        me = _ANYONE if owner is None else id(owner)
         with self._cv:
-            self._answering += 1
+            self._answering[me] = self._answering.get(me, 0) + 1
             self.stats.answers += 1
         try:
             yield
         finally:
             with self._cv:
-                self._answering -= 1
-                if self._answering == 0:
-                    self._until = time.monotonic() + self.grace_s
+                self._answering[me] -= 1
+                if self._answering[me] == 0:
+                    del self._answering[me]
+                    self._until[me] = time.monotonic() + self.grace_s
+                    now = time.monotonic()
+                    self._until = {o: u for o, u in self._until.items() if u > now}
                     self._cv.notify_all()
 
-    def wait(self) -> float:
-        """A checkpoint of background work: block while an answer runs or its grace lasts (at
-        most ``max_wait_s``); the time waited [s]."""
-        if not self.enabled or not self.answering_now:
+    def wait(self, owner: object = None) -> float:
+        """A checkpoint of ``owner``'s background work: block while another owner answers or
+        its grace lasts (at most ``max_wait_s``; an owner's own answers do not hold back its
+        own work, which is what they started); the time waited [s]."""
+        if not self.enabled:
             return 0.0
+        me = _waiter(owner)
         t0, p0 = time.monotonic(), time.perf_counter()
         deadline = t0 + self.max_wait_s
         with self._cv:
-            while (now := time.monotonic()) < deadline:
-                if self._answering == 0 and now >= self._until:
-                    break
-                until = deadline if self._answering else min(self._until, deadline)
+            if not self._others_answer(me, t0):
+                return 0.0
+            while (now := time.monotonic()) < deadline and self._others_answer(me, now):
+                graces = [u for o, u in self._until.items() if o != me and u > now]
+                busy = any(o != me for o in self._answering)
+                until = deadline if busy or not graces else min(max(graces), deadline)
                 self._cv.wait(until - now)
             waited = time.monotonic() - t0
             st = self.stats

@@ -294,7 +294,7 @@ class TabGui:
         """Run a user action, unless the event is the echo of showing the state (checked under
         the tab's lock: the painter thread shows new constraints' fields quietly, and a user's
         edit on another thread must wait for it, not be taken for an echo)."""
-        with self.tab.foreground.answering(), self.tab.lock:
+        with self.tab.foreground.answering(self.tab), self.tab.lock:
             if self._quiet_depth == 0:
                 action()
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -38,7 +39,7 @@ SAMPLE_RADIUS_M = 0.0018  # [m]
 #: Constraint shapes are drawn in a toon material: the keep-out box, translucent and in front of
 #: the pelvis, covers much of the default view, and in viser's default ``standard`` material it
 #: added about 130 ms to every software-WebGL frame (toon3: about 15 ms).
-SHAPE_MATERIAL = "toon3"
+SHAPE_MATERIAL: Literal["standard", "toon3", "toon5"] = "toon3"
 
 
 #: The default view: from the front right, a little above, on the pelvis region (where the fan

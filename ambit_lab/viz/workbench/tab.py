@@ -76,7 +76,7 @@ class Tab:
         self.loops = loops  # the server's closed-loop worker processes (None: on the job thread)
         # the server's gate: any tab's answer first, then this tab's background work
         self.foreground = foreground or Foreground(enabled=self.cfg.answers_first)
-        gate = self.foreground.wait
+        gate = self.wait_for_answers
         self.lock = threading.RLock()
         self.closed = False
         rob = data.robot
@@ -126,10 +126,15 @@ class Tab:
         """``action`` as a callback that answers a user: other tabs' background work waits."""
 
         def answer(*args: Any) -> None:
-            with self.foreground.answering():
+            with self.foreground.answering(self):
                 action(*args)
 
         return answer
+
+    def wait_for_answers(self) -> float:
+        """A checkpoint of this tab's background work: wait while other tabs answer (see
+        :mod:`~ambit_lab.viz.workbench.foreground`); the time waited [s]."""
+        return self.foreground.wait(self)
 
     @property
     def fan(self) -> Fan | None:
@@ -582,13 +587,13 @@ class Tab:
         the job's thread: its figure (30-60 ms of pure Python) is built without the tab's
         lock, after the gate (other tabs' answers first); nothing is shown when the tab has
         moved on to another execution meanwhile."""
-        self.foreground.wait()
+        self.wait_for_answers()
         with self.lock:
             what = self._execution_shown()
         if what is None or what[0] is not ex:
             return
         parts = self._execution_parts(*what)
-        self.foreground.wait()
+        self.wait_for_answers()
         with self.lock:
             now = self._execution_shown()
             same = now is not None and all(a is b for a, b in zip(now, what, strict=True))
