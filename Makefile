@@ -77,11 +77,12 @@ workbench: setup
 # The G1 replication at the small scale (results/g1/README.md), hours on two cores: 1000 oracle
 # episodes, the four models (two at a time), the held-out set, then E4 (3 seeds), E1/E2 and E3.
 # Run it again after a stop: the oracle and the experiments resume, trained models are kept.
+# Everything goes under runs/ (the held-out set too); results/g1 and data/ change by hand after.
 G1_RUN    ?= runs/e0_g1_1000
 G1_MODELS ?= runs/models/g1_1000
 G1_TRAIN  := --data $(G1_RUN)/oracle --shard $(G1_RUN)/shard --seed 0 --epochs 60 --patience 8 \
              --threads 1 --batch-size 512
-G1_EXP    := --robot g1 --scale small --ckpt-dir $(G1_MODELS) --heldout data/heldout/g1_main.json \
+G1_EXP    := --robot g1 --scale small --ckpt-dir $(G1_MODELS) --heldout $(G1_RUN)/heldout.json \
              --tuned results/tune/tuned.json --workers 2
 g1-small: setup
 	$(BIN)/ambit exp run e0 --robot g1 --scale small --out $(G1_RUN) --workers 2
@@ -94,7 +95,7 @@ g1-small: setup
 	    --out $(G1_MODELS)/regressor.pt ) & wait
 	test -f $(G1_MODELS)/cvae.pt && test -f $(G1_MODELS)/cvae_nopreview.pt && test -f $(G1_MODELS)/flow.pt \
 	    && test -f $(G1_MODELS)/regressor.pt
-	$(BIN)/ambit exp heldout --data $(G1_RUN)/oracle --ckpt $(G1_MODELS)/cvae.pt --out data/heldout/g1_main.json
+	$(BIN)/ambit exp heldout --data $(G1_RUN)/oracle --ckpt $(G1_MODELS)/cvae.pt --out $(G1_RUN)/heldout.json
 	$(BIN)/ambit exp run e4 $(G1_EXP) --seeds 3 --rows ours,nopreview_soft,b1,b1_cap0.25,b1_cap0.4 \
 	    --out runs/e4_g1_1000
 	$(BIN)/ambit exp run e1e2 --robot g1 --scale small --data $(G1_RUN)/oracle --ckpt-dir $(G1_MODELS) \

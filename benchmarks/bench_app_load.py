@@ -28,12 +28,14 @@ episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
-[--loop-nice N] [--no-answers-first] [--ab-period-s S] [--trace PATH]``;
+[--loop-nice N] [--no-answers-first] [--ab-period-s S [--ab-what answers_first|heartbeat]]
+[--trace PATH]``;
 ``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
 overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the tabs'
 background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
 turns the gate on and off every S seconds of the load phase and reports both arms
-(``answers_first_ab``; the bar's counts are then those of both arms together);
+(``answers_first_ab``; the bar's counts are then those of both arms together); with
+``--ab-what heartbeat``, a 1 ms heartbeat thread in the server instead (``heartbeat_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -184,15 +186,16 @@ def cpu_snapshot(kinds: dict[int, str] | None = None) -> dict[str, float]:
         out[kind] = out.get(kind, 0.0) + cpu
     t = psutil.cpu_times()
     out["machine"] = sum(t) - t.idle - getattr(t, "iowait", 0.0)
+    out["steal"] = getattr(t, "steal", 0.0)  # the hypervisor's: our vCPUs given to others
     return out
 
 
 def cpu_used(before: dict[str, float], after: dict[str, float], wall_s: float) -> dict[str, Any]:
     """Cores used [CPU s / s] per kind between two :func:`cpu_snapshot` (processes that ended
-    meanwhile are not counted), and by the rest of the machine."""
+    meanwhile are not counted), stolen by the hypervisor, and by the rest of the machine."""
     used = {k: (after[k] - before.get(k, 0.0)) / wall_s for k in after}
-    ours = sum(v for k, v in used.items() if k != "machine")
-    used["rest_of_machine"] = used["machine"] - ours
+    ours = sum(v for k, v in used.items() if k not in ("machine", "steal"))
+    used["rest_of_machine"] = used["machine"] - ours - used["steal"]
     return {k: round(v, 3) for k, v in used.items()}
 
 
@@ -336,6 +339,7 @@ def run_wire(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
+    ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores."""
@@ -373,7 +377,7 @@ def run_wire(
             time.sleep(0.01)
         _log("closed loop running; five users editing")
         tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
-        ab = Alternation(wb.foreground, ab_period_s) if ab_period_s else None
+        ab = _alternation(wb, ab_what, ab_period_s) if ab_period_s else None
         kinds = {p.pid: "wire_users" for p, _, _ in users}
         kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
         cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
@@ -382,7 +386,7 @@ def run_wire(
         loaded = [_result(c) for _, c, _ in users[:5]]
         load_s = time.perf_counter() - t0
         cpu_load = cpu_used(cpu0, cpu_snapshot(kinds), load_s)
-        extra = {} if ab is None else {"answers_first_ab": ab.stop(single, loaded)}
+        extra = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
         if tracer is not None and trace is not None:
             tracer.uninstall()
             _write_trace(trace, tracer, single, loaded)
@@ -395,23 +399,40 @@ def run_wire(
     return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, extra)
 
 
-class Alternation:
-    """The answers-first gate turned on and off every ``period_s`` during the load phase, so
-    that both arms meet the same machine (its noise varies from minute to minute here): each
-    edit counts for the arm that was on when it left."""
+class Heartbeat:
+    """A thread of the server's process that sleeps 1 ms over and over while ``on`` (the
+    tracer's heartbeat alone: does a process that never idles answer sooner on this VM?)."""
 
-    def __init__(self, gate: Any, period_s: float) -> None:
-        self.gate, self.period_s = gate, period_s
+    def __init__(self) -> None:
+        self.on = False
+        threading.Thread(target=self._loop, daemon=True).start()
+
+    def _loop(self) -> None:
+        while True:
+            time.sleep(0.001 if self.on else 0.05)
+
+
+class Alternation:
+    """A lever of the server turned on and off every ``period_s`` during the load phase, so
+    that both arms meet the same machine (its noise varies from minute to minute here): each
+    edit counts for the arm that was on when it left. ``set_on(bool)`` turns it; it is left
+    in its default state, ``default_on``, at the end."""
+
+    def __init__(
+        self, set_on: Callable[[bool], None], period_s: float, default_on: bool = True
+    ) -> None:
+        self.set_on, self.period_s, self.default_on = set_on, period_s, default_on
         self.switches: list[tuple[float, bool]] = [(time.perf_counter(), True)]
-        gate.enabled = True
+        set_on(True)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
         self._thread.start()
 
     def _loop(self) -> None:
+        on = True
         while not self._stop.wait(self.period_s):
-            on = not self.gate.enabled
-            self.gate.enabled = on
+            on = not on
+            self.set_on(on)
             self.switches.append((time.perf_counter(), on))
 
     def _on_at(self, t: float) -> bool:
@@ -423,11 +444,11 @@ class Alternation:
         return on
 
     def stop(self, single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict[str, Any]:
-        """Stop alternating (the gate left on); per arm: edits, within 2x, median and worst
-        ratio to the single-tab median."""
+        """Stop alternating; per arm: edits, within 2x, median and worst ratio to the
+        single-tab median, and the times [ms]."""
         self._stop.set()
         self._thread.join()
-        self.gate.enabled = True
+        self.set_on(self.default_on)
         ratios: dict[str, list[float]] = {"on": [], "off": []}
         times: dict[str, list[float]] = {"on": [], "off": []}
         for res in loaded:
@@ -452,6 +473,14 @@ class Alternation:
                 for arm, r in ratios.items()
             },
         }
+
+
+def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
+    """The A/B of ``what``: the answers-first gate, or a heartbeat thread (off by default)."""
+    if what == "heartbeat":
+        beat = Heartbeat()
+        return Alternation(lambda on: setattr(beat, "on", on), period_s, default_on=False)
+    return Alternation(lambda on: setattr(wb.foreground, "enabled", on), period_s)
 
 
 def _write_trace(
@@ -568,6 +597,7 @@ def main(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
+    ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
     the medians, ratios and the leak check (``--write``: also to ``out``, default
@@ -587,6 +617,7 @@ def main(
             trace,
             answers_first,
             ab_period_s,
+            ab_what,
         )
     else:
         r = run_browser(reps, rounds, vp, face_ratio, answers_first)
@@ -665,12 +696,11 @@ def main(
     )
     print(f"cores used, single tab: {cpu_single}")
     print(f"cores used, under load: {cpu_load}")
-    if "answers_first_ab" in r.extra:
-        ab = r.extra["answers_first_ab"]
+    for name, ab in r.extra.items():
         for arm in ("on", "off"):
             a = ab[arm]
             print(
-                f"answers first {arm:3s}: {a['within_2x']}/{a['edits']} within 2x, median "
+                f"{name} {arm:3s}: {a['within_2x']}/{a['edits']} within 2x, median "
                 f"x{a['median_ratio'] or 0:.2f}, worst x{a['worst_ratio'] or 0:.2f}; "
                 f"{a['ms_median'] or 0:.1f} ms median, p95 {a['ms_p95'] or 0:.1f}, "
                 f"max {a['ms_max'] or 0:.1f}"
