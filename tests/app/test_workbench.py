@@ -299,3 +299,26 @@ def test_magnification_scales_the_drawn_curves_not_the_data(open_tab: Callable[[
     s.move_box(label, tuple(s.scene.unmagnify(gizmo.position + np.array([0.05, 0.0, 0.0]))))
     moved = s.state.constraints.constraints[0]
     assert moved.center_m[0] == pytest.approx(box.center_m[0] + 0.01)
+
+
+def test_a_jobs_execution_is_shown_unless_the_tab_moved_on(open_tab: Callable[[], Any]) -> None:
+    """``Tab.play_from_job`` (a job's execution, its figure built off the tab's lock): shown,
+    with its note and the clock at 0, while it is still the tab's execution; dropped when the
+    user has selected another candidate meanwhile."""
+    s = open_tab()
+    s.load_episode(18)
+    assert s.wait_idle()
+    s.select(3)
+    ex3 = s.state.execution
+    s.seek(1.0)
+    figures = s.gui.exec_plot.stats.figures
+    s.play_from_job(ex3)
+    assert s.state.playback_t_s == 0.0
+    assert s.gui.exec_plot.stats.figures == figures + 1
+    s.select(5)
+    s.seek(1.0)
+    figures = s.gui.exec_plot.stats.figures
+    s.play_from_job(ex3)  # superseded: candidate 5 is shown now
+    assert s.state.playback_t_s == 1.0
+    assert s.gui.exec_plot.stats.figures == figures
+    assert s.state.notes["execution"].startswith("candidate 05")
