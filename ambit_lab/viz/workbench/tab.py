@@ -7,6 +7,9 @@ so the GUI's answer is not held back by a render frame). Heavy work (sampling an
 runs on the tab's job thread; viser runs callbacks on its thread pool, so every action holds
 :attr:`Tab.lock`. The heaviest (a closed loop, a live generation, a run anew) run there as heavy
 jobs (:mod:`~ambit_lab.viz.workbench.jobs`): one at a time, with a progress bar and a Cancel.
+A user's action holds the server's answers-first gate while it answers, and the tab's painter,
+plots and jobs wait at the gate while another tab answers
+(:mod:`~ambit_lab.viz.workbench.foreground`).
 """
 
 from __future__ import annotations
