@@ -48,7 +48,7 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -399,6 +399,15 @@ def run_wire(
     return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, extra)
 
 
+def _timed_edits(loaded: list[dict[str, Any]]) -> Iterator[tuple[int, str, int, float, float]]:
+    """Each timed edit of the editing users: (tab, edit, its number, when it left [s,
+    perf_counter], how long its answer took [ms])."""
+    for i, res in enumerate(loaded):
+        for e in EDITS:
+            for k, (at, ms) in enumerate(zip(res[f"{e}_at"], res[e], strict=True)):
+                yield i, e, k, at, ms
+
+
 class Heartbeat:
     """A thread of the server's process that sleeps 1 ms over and over while ``on`` (the
     tracer's heartbeat alone: does a process that never idles answer sooner on this VM?)."""
@@ -449,14 +458,13 @@ class Alternation:
         self._stop.set()
         self._thread.join()
         self.set_on(self.default_on)
+        base = {e: median(single[e]) for e in EDITS}
         ratios: dict[str, list[float]] = {"on": [], "off": []}
         times: dict[str, list[float]] = {"on": [], "off": []}
-        for res in loaded:
-            for e in EDITS:
-                for at, ms in zip(res[f"{e}_at"], res[e], strict=True):
-                    arm = "on" if self._on_at(at) else "off"
-                    ratios[arm].append(ms / median(single[e]))
-                    times[arm].append(ms)
+        for _, e, _, at, ms in _timed_edits(loaded):
+            arm = "on" if self._on_at(at) else "off"
+            ratios[arm].append(ms / base[e])
+            times[arm].append(ms)
         return {
             "period_s": self.period_s,
             "switches": len(self.switches),
@@ -489,11 +497,7 @@ def _write_trace(
     """The slow edits under load, each with what overlapped it in the server (to ``dest``)."""
     lines = []
     for e in EDITS:
-        edits = [
-            (f"tab {i} {e} {k}", at, ms)
-            for i, res in enumerate(loaded)
-            for k, (at, ms) in enumerate(zip(res[f"{e}_at"], res[e], strict=True))
-        ]
+        edits = [(f"tab {i} {e} {k}", at, ms) for i, x, k, at, ms in _timed_edits(loaded) if x == e]
         lines += load_trace.explain(tracer, edits, median(single[e]))
     kinds = sorted({k for k, *_ in tracer.spans})
     for kind in kinds:

@@ -83,14 +83,16 @@ class Foreground:
     def answering_now(self, owner: object = None) -> bool:
         """An answer of another owner than ``owner`` (None: of anyone) runs, or its grace has
         not ended."""
-        me, now = _waiter(owner), time.monotonic()
+        now = time.monotonic()
         with self._cv:
-            return self._others_answer(me, now)
+            busy, grace_end = self._others(_waiter(owner))
+            return busy or grace_end > now
 
-    def _others_answer(self, me: int, now: float) -> bool:
-        return any(o != me and n > 0 for o, n in self._answering.items()) or any(
-            o != me and until > now for o, until in self._until.items()
-        )
+    def _others(self, me: int) -> tuple[bool, float]:
+        """Whether an owner other than ``me`` answers now, and when the last of the other
+        owners' graces ends (0: none); with the condition's lock held."""
+        busy = any(o != me for o in self._answering)
+        return busy, max((u for o, u in self._until.items() if o != me), default=0.0)
 
     @contextmanager
     def answering(self, owner: object = None) -> Iterator[None]:
@@ -107,9 +109,9 @@ class Foreground:
                 self._answering[me] -= 1
                 if self._answering[me] == 0:
                     del self._answering[me]
-                    self._until[me] = time.monotonic() + self.grace_s
                     now = time.monotonic()
                     self._until = {o: u for o, u in self._until.items() if u > now}
+                    self._until[me] = now + self.grace_s
                     self._cv.notify_all()
 
     def wait(self, owner: object = None) -> float:
@@ -122,13 +124,14 @@ class Foreground:
         t0, p0 = time.monotonic(), time.perf_counter()
         deadline = t0 + self.max_wait_s
         with self._cv:
-            if not self._others_answer(me, t0):
+            busy, grace_end = self._others(me)
+            if not busy and grace_end <= t0:
                 return 0.0
-            while (now := time.monotonic()) < deadline and self._others_answer(me, now):
-                graces = [u for o, u in self._until.items() if o != me and u > now]
-                busy = any(o != me for o in self._answering)
-                until = deadline if busy or not graces else min(max(graces), deadline)
-                self._cv.wait(until - now)
+            while (now := time.monotonic()) < deadline:
+                busy, grace_end = self._others(me)
+                if not busy and grace_end <= now:
+                    break
+                self._cv.wait((deadline if busy else min(grace_end, deadline)) - now)
             waited = time.monotonic() - t0
             st = self.stats
             st.waits += 1
