@@ -29,7 +29,10 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first] [--ab-period-s S [--ab-what answers_first|heartbeat]]
-[--trace PATH]``;
+[--trace PATH] [--interleave]``;
+``--interleave`` (wire mode) alternates one round alone and one round under load, ``rounds``
+times, and one round alone at the end; each load round is held to the single-tab median of the
+rounds alone around it (the bar then moves with the machine's minutes, not across them);
 ``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
 overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the tabs'
 background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
@@ -327,6 +330,17 @@ def _result(conn: Any) -> dict[str, Any]:
     return res
 
 
+def _accumulate(acc: dict[str, float], before: dict[str, float], after: dict[str, float]) -> None:
+    """Add the CPU seconds used between two :func:`cpu_snapshot` to ``acc`` (per kind)."""
+    for k, v in after.items():
+        acc[k] = acc.get(k, 0.0) + v - before.get(k, 0.0)
+
+
+def _pooled(blocks: list[dict[str, Any]]) -> dict[str, list[float]]:
+    """The edit times [ms] of several blocks, one list per edit."""
+    return {e: [x for b in blocks for x in b[e]] for e in EDITS}
+
+
 def run_wire(
     reps: int,
     rounds: int,
@@ -340,9 +354,16 @@ def run_wire(
     answers_first: bool = True,
     ab_period_s: float = 0.0,
     ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
+    interleave: bool = False,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
-    answers as six users' tabs receive them, without six renderers on this machine's cores."""
+    answers as six users' tabs receive them, without six renderers on this machine's cores.
+
+    The first user's tab alone makes the single-tab edits (the other five tabs connected and
+    idle), then all five edit while the sixth runs closed loops. ``interleave``: one round
+    alone, one round under load, ``rounds`` times, and one round alone at the end; each load
+    round's edits are compared with the single-tab median of the rounds alone just before and
+    after it (the same minutes of the machine)."""
     ctx = mp.get_context("spawn")
     cfg = {
         "face_ratio": face_ratio,
@@ -351,51 +372,93 @@ def run_wire(
         "loop_nice": loop_nice,
         "answers_first": answers_first,
     }
+    blocks, per_block = (rounds, 1) if interleave else (1, rounds)
     with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
         if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
             with wb.loops.worker():
                 pass
-        proc, conn, tab = _user(ctx, wb)
-        _log("user 1 connected; single-tab edits")
-        cpu0, t0 = cpu_snapshot(), time.perf_counter()
-        conn.send(_edit_plan(tab, EDITOR_EPISODES[0], rounds, reps, think_s))
-        single = _result(conn)
-        cpu_single = cpu_used(cpu0, cpu_snapshot(), time.perf_counter() - t0)
-        proc.join(30.0)
-        _log(f"single tab: {single}")
         users = [_user(ctx, wb) for _ in range(6)]
         _log("six users connected")
         editors = zip(users[:5], EDITOR_EPISODES, strict=True)
-        plans = [_edit_plan(t, ep, rounds, reps, think_s) for (_, _, t), ep in editors]
+        plans = [_edit_plan(t, ep, per_block, reps, think_s) for (_, _, t), ep in editors]
         for _, _, t in users[:5]:  # a page shows its episode (fan, figures) before its user edits
             if not t.wait_idle(60.0):
                 raise TimeoutError("a tab did not finish drawing its episode in 60 s")
         _, loop_conn, loop_tab = users[5]
-        first = loop_tab.state.closed_loop.runs + 1
-        loop_conn.send({"kind": "closed_loop", "first_run": first, "think_s": think_s})
-        while not loop_tab.state.job.running:  # the first closed loop has started
-            time.sleep(0.01)
-        _log("closed loop running; five users editing")
-        tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
-        ab = _alternation(wb, ab_what, ab_period_s) if ab_period_s else None
         kinds = {p.pid: "wire_users" for p, _, _ in users}
         kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
-        cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
-        for i, ((_, c, _), plan) in enumerate(zip(users[:5], plans, strict=True)):
-            c.send(plan | {"start_delay_s": i * think_s / 5})  # starts spread over one pause
-        loaded = [_result(c) for _, c, _ in users[:5]]
-        load_s = time.perf_counter() - t0
-        cpu_load = cpu_used(cpu0, cpu_snapshot(kinds), load_s)
+        acc_single: dict[str, float] = {}
+        acc_load: dict[str, float] = {}
+        single_s = load_s = 0.0
+
+        def alone() -> dict[str, Any]:
+            nonlocal single_s
+            cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
+            users[0][1].send(plans[0])
+            res = _result(users[0][1])
+            single_s += time.perf_counter() - t0
+            _accumulate(acc_single, cpu0, cpu_snapshot(kinds))
+            _log(f"single tab: { {e: res[e] for e in EDITS} }")
+            return res
+
+        singles: list[dict[str, Any]] = []
+        block_results: list[list[dict[str, Any]]] = []
+        loops: list[float] = []
+        tracer = ab = None
+        for b in range(blocks):
+            singles.append(alone())
+            first = loop_tab.state.closed_loop.runs + 1
+            loop_conn.send({"kind": "closed_loop", "first_run": first, "think_s": think_s})
+            while not loop_tab.state.job.running:  # the first closed loop has started
+                time.sleep(0.01)
+            _log(f"closed loop running; five users editing (block {b + 1} of {blocks})")
+            if b == 0:
+                tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
+                ab = _alternation(wb, ab_what, ab_period_s) if ab_period_s else None
+            cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
+            for i, ((_, c, _), plan) in enumerate(zip(users[:5], plans, strict=True)):
+                c.send(plan | {"start_delay_s": i * think_s / 5})  # starts spread over one pause
+            block_results.append([_result(c) for _, c, _ in users[:5]])
+            load_s += time.perf_counter() - t0
+            _accumulate(acc_load, cpu0, cpu_snapshot(kinds))
+            loop_conn.send("stop")
+            looped = _result(loop_conn)
+            loops += [ms / 1e3 for ms in looped["closed_loop"]]
+        if interleave:
+            singles.append(alone())
+        loaded = [
+            {
+                k: [x for blk in block_results for x in blk[i][k]]
+                for k in block_results[0][i]
+                if k != "text"
+            }
+            for i in range(5)
+        ]
+        if interleave:  # each load block against the rounds alone around it
+            bases = [
+                {e: median(_pooled(singles[b : b + 2])[e]) for e in EDITS} for b in range(blocks)
+            ]
+            for i, res in enumerate(loaded):
+                res["base_ms"] = {
+                    e: [bases[b][e] for b, blk in enumerate(block_results) for _ in blk[i][e]]
+                    for e in EDITS
+                }
+        single = {k: [x for s in singles for x in s[k]] for k in singles[0] if k != "text"}
         extra = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
         if tracer is not None and trace is not None:
             tracer.uninstall()
             _write_trace(trace, tracer, single, loaded)
-        loop_conn.send("stop")
-        looped = _result(loop_conn)
-        loops = [ms / 1e3 for ms in looped["closed_loop"]]
-        leaks = _leaks([t for _, _, t in users], [u.pop("text") for u in [*loaded, looped]])
-        for p, _, _ in users:
+        texts = [res["text"] for res in block_results[-1]] + [looped["text"]]
+        if interleave:  # the first tab's last edits were its last round alone
+            texts[0] = singles[-1]["text"]
+        leaks = _leaks([t for _, _, t in users], texts)
+        for p, c, _ in users:
+            c.send("bye")
             p.join(30.0)
+    cpu_single = cpu_used({}, acc_single, single_s)
+    cpu_load = cpu_used({}, acc_load, load_s)
+    if interleave:
+        extra["interleaved_single_ms_medians"] = [{e: median(s[e]) for e in EDITS} for s in singles]
     return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, extra)
 
 
@@ -602,11 +665,14 @@ def main(
     answers_first: bool = True,
     ab_period_s: float = 0.0,
     ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
+    interleave: bool = False,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
     the medians, ratios and the leak check (``--write``: also to ``out``, default
     ``OUT[mode]``, with provenance)."""
     vp = _viewport(viewport)
+    if interleave and (mode != "wire" or ab_period_s):
+        raise SystemExit("--interleave is a wire-mode run of its own: drop --ab-period-s / --mode")
     t_start = time.perf_counter()
     if mode == "wire":
         r = run_wire(
@@ -622,6 +688,7 @@ def main(
             answers_first,
             ab_period_s,
             ab_what,
+            interleave,
         )
     else:
         r = run_browser(reps, rounds, vp, face_ratio, answers_first)
@@ -633,10 +700,12 @@ def main(
     for i, res in enumerate(loaded):
         row: dict[str, Any] = {"episode": EDITOR_EPISODES[i]}
         for e in EDITS:
+            base = res.get("base_ms", {}).get(e) or [single_med[e]] * len(res[e])
+            ratios = [x / b for x, b in zip(res[e], base, strict=True)]
             row[f"{e}_ms_median"] = median(res[e])
-            row[f"{e}_ratio"] = median(res[e]) / single_med[e]
+            row[f"{e}_ratio"] = median(ratios)
             row[f"{e}_ms_max"] = max(res[e])
-            all_ratios += [x / single_med[e] for x in res[e]]
+            all_ratios += ratios
         per_tab.append(row)
     within = sum(r <= 2.0 for r in all_ratios)
     res_out: dict[str, Any] = {
@@ -664,6 +733,7 @@ def main(
             "mode": mode,
             "reps": reps,
             "rounds": rounds,
+            "interleave": interleave,
             "viewport": vp if mode == "browser" else None,
             "think_s": think_s if mode == "wire" else None,
             "closed_loop_processes": closed_loop_processes,
@@ -701,6 +771,9 @@ def main(
     print(f"cores used, single tab: {cpu_single}")
     print(f"cores used, under load: {cpu_load}")
     for name, ab in r.extra.items():
+        if not name.endswith("_ab"):
+            print(f"{name}: {ab}")
+            continue
         for arm in ("on", "off"):
             a = ab[arm]
             print(

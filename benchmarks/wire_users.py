@@ -1,7 +1,7 @@
 """Users of the load check's wire mode (``bench_app_load.py --mode wire``): each a process of its
 own holding one :class:`~ambit_lab.viz.wire_client.WireClient` tab, as six users on six machines
 hold one browser each. A user connects, reports ``"connected"``, waits for its plan on its pipe,
-acts it out and sends back its times [ms].
+acts it out and sends back its times [ms], plan after plan until ``"bye"``.
 
 Plans (dicts, sent by the benchmark, which knows each tab's fan and so the counts to expect):
 - ``{"kind": "edit", "episode": label, "add_text": ..., "sizes": [(x [m], text), ...],
@@ -74,6 +74,7 @@ def _closed_loops(
         c.wait_for_text("closed loop: done", timeout_s)  # the job ends just after the panel's done
         n += 1
         time.sleep(think)
+    conn.recv()  # the benchmark's "stop"
     return {"closed_loop": times, "text": c.text()}
 
 
@@ -83,11 +84,11 @@ def user(port: int, conn: Any, timeout_s: float) -> None:
     c = WireClient(port)
     try:
         conn.send("connected")
-        plan = conn.recv()
-        if plan["kind"] == "edit":
-            conn.send(_edits(c, plan, timeout_s))
-        else:
-            conn.send(_closed_loops(c, plan, conn, timeout_s))
+        while (plan := conn.recv()) != "bye":
+            if plan["kind"] == "edit":
+                conn.send(_edits(c, plan, timeout_s))
+            else:
+                conn.send(_closed_loops(c, plan, conn, timeout_s))
     except Exception as err:  # handed to the benchmark
         conn.send(RuntimeError(f"{type(err).__name__}: {err}"))
     finally:
