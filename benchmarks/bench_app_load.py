@@ -562,6 +562,7 @@ def _write_trace(
     for e in EDITS:
         edits = [(f"tab {i} {e} {k}", at, ms) for i, x, k, at, ms in _timed_edits(loaded) if x == e]
         lines += load_trace.explain(tracer, edits, median(single[e]))
+    lines += ["", "heartbeats held over 10 ms, with what ran meanwhile:", *load_trace.holds(tracer)]
     kinds = sorted({k for k, *_ in tracer.spans})
     for kind in kinds:
         ms = sorted(1e3 * (b - a) for k, _, a, b in tracer.spans if k == kind)

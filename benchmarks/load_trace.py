@@ -142,4 +142,20 @@ def explain(trace: Trace, edits: list[tuple[str, float, float]], single_ms: floa
     return out
 
 
-__all__ = ["Trace", "explain"]
+def holds(trace: Trace, min_ms: float = 10.0) -> list[str]:
+    """One paragraph per heartbeat late by more than ``min_ms`` (the interpreter or viser's
+    event loop held that long), with the work and callbacks that overlapped it."""
+    out = []
+    for kind, _, t0, t1 in sorted(trace.spans, key=lambda s: s[2]):
+        if kind not in ("gil", "loop") or 1e3 * (t1 - t0) <= min_ms:
+            continue
+        out.append(f"{kind} held {1e3 * (t1 - t0):.1f} ms")
+        out += [
+            f"    {k:8s} {n:70.70s} {a:7.1f} .. {b:7.1f} ms"
+            for k, n, a, b in trace.overlapping(t0, t1)
+            if k in ("work", "callback", "gate")
+        ]
+    return out
+
+
+__all__ = ["Trace", "explain", "holds"]

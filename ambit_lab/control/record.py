@@ -83,11 +83,11 @@ class RolloutRecord:
     @property
     def T_world_pelvis(self) -> np.ndarray:
         """Pelvis poses (N, 4, 4)."""
-        import pinocchio as pin
+        from scipy.spatial.transform import Rotation
 
         T = np.tile(np.eye(4), (len(self), 1, 1))
         T[:, :3, 3] = self.q[:, :3]
-        T[:, :3, :3] = [pin.Quaternion(q[3:7]).toRotationMatrix() for q in self.q]
+        T[:, :3, :3] = Rotation.from_quat(self.q[:, 3:7]).as_matrix()  # (x, y, z, w), as pin's
         return T
 
     def save(self, path: str | os.PathLike[str]) -> Path:

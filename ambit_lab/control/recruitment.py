@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 
 REC_PELVIS_POS_M = 0.02  # pelvis displacement that counts as recruitment [m]
 REC_PELVIS_ROT_RAD = math.radians(3.0)  # pelvis rotation that counts as recruitment [rad]
@@ -24,11 +23,24 @@ def recruitment_onset_s(
         waist_rad: waist angles (N, 2) [rad].
     """
     dp = np.linalg.norm(T_world_pelvis[:, :3, 3] - T_world_pelvis[0, :3, 3], axis=1)
-    R0 = T_world_pelvis[0, :3, :3]
-    dr = np.array([np.linalg.norm(pin.log3(R @ R0.T)) for R in T_world_pelvis[:, :3, :3]])
+    dr = rotation_angles(T_world_pelvis[:, :3, :3], T_world_pelvis[0, :3, :3])
     dw = np.max(np.abs(waist_rad - waist_rad[0]), axis=1)
     moved = (dp > REC_PELVIS_POS_M) | (dr > REC_PELVIS_ROT_RAD) | (dw > REC_WAIST_RAD)
     return float(t_s[np.argmax(moved)]) if np.any(moved) else math.inf
+
+
+def rotation_angles(R: np.ndarray, R0: np.ndarray) -> np.ndarray:
+    """The angle [rad] of each rotation ``R[i] @ R0.T`` (``|log3|``, vectorised): atan2 of
+    the sine (the skew part's norm) and the cosine (the trace), accurate near 0 and pi.
+
+    Args:
+        R: rotations (N, 3, 3).
+        R0: the reference rotation (3, 3).
+    """
+    D = R @ R0.T  # (N, 3, 3)
+    cos = 0.5 * (np.trace(D, axis1=1, axis2=2) - 1.0)
+    skew = np.stack([D[:, 2, 1] - D[:, 1, 2], D[:, 0, 2] - D[:, 2, 0], D[:, 1, 0] - D[:, 0, 1]])
+    return np.arctan2(0.5 * np.linalg.norm(skew, axis=0), cos)
 
 
 def anticipation_margin_s(t_sat_s: float, t_rec_s: float) -> float:

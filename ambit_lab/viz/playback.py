@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
-import plotly.graph_objects as go
 
 from ambit_lab.control.record import RolloutRecord
 from ambit_lab.control.recruitment import recruitment_onset_s
@@ -135,13 +134,15 @@ def execution_series(robot: Robot, task: Task, ex: Execution) -> Series:
 
 def execution_figure(
     series: Series, tolerance: str, t_sat_s: float | None, t_rec_s: float | None
-) -> go.Figure:
+) -> dict[str, Any]:
     """Three stacked plots: hand errors against the tolerance, CoM margin, pelvis speed, with
     vertical markers at t_sat and t_rec (when finite).
 
-    Built as one figure dict on a cached subplot layout (``subplot_layout``) with explicit
-    shapes, not validated: ``make_subplots`` with ``add_hline``/``add_vline`` took about 200 ms
-    a figure (now about 10), holding the server's GIL at every episode load and closed loop."""
+    The figure's plotly JSON (a dict, as ``go.Figure(fig)`` takes it), built on a cached subplot
+    layout (``subplot_layout``) with explicit shapes: ``make_subplots`` with
+    ``add_hline``/``add_vline`` took about 200 ms a figure, ``go.Figure(..., _validate=False)``
+    about 23 ms (its deep copies), the dict well under 1 ms; each held the server's GIL at every
+    episode load and closed loop."""
     tol = {t.name: t for t in TOLERANCES}[tolerance]
     layout = subplot_layout(3, 1, ("", "", ""), v_gap=0.06)
     t = np.asarray(series.t_s, dtype=float).tolist()
@@ -218,8 +219,7 @@ def execution_figure(
         legend={"orientation": "h", "y": 1.08, "font": {"size": 9}},
         font={"size": 9},
     )
-    # built from plain JSON here, so plotly's validation (about 60 ms of the 70) is skipped
-    return go.Figure({"data": data, "layout": layout}, _validate=False)
+    return {"data": data, "layout": layout}
 
 
 __all__ = ["Execution", "Series", "execution_figure", "execution_series"]

@@ -37,8 +37,6 @@ from ambit_lab.viz.workbench.jobs import JobCancelledError
 from ambit_lab.viz.workbench.loop_process import InThread, Runner
 
 if TYPE_CHECKING:
-    import plotly.graph_objects as go
-
     from ambit_lab.viz.workbench.tab import Tab
 
 ClosedLoopMethod = Literal["ambit", "b1"]
@@ -161,25 +159,25 @@ class ClosedLoopState:
         return [o for o in (self.ours, self.b1) if o is not None]
 
 
-def b1_overlay(fig: go.Figure, b1: Execution) -> go.Figure:
-    """Add B1's hand errors (dotted, [cm]) to the hand-error plot (the first subplot, axes x
-    and y) of an execution figure."""
-    import plotly.graph_objects as go
-
+def b1_overlay(fig: dict[str, Any], b1: Execution) -> dict[str, Any]:
+    """An execution figure (plotly JSON) with B1's hand errors (dotted, [cm]) added to its
+    hand-error plot (the first subplot, axes x and y)."""
     assert b1.record is not None
+    t = np.asarray(b1.record.t_s, dtype=float).tolist()
     err = b1.record.err_pos_m  # (N, 2) [m]
-    for h, (name, color) in enumerate((("left", "#7fb2d9"), ("right", "#eb8f8f"))):
-        fig.add_trace(
-            go.Scatter(
-                x=b1.record.t_s,
-                y=100 * err[:, h],
-                name=f"B1 {name} [cm]",
-                line={"color": color, "dash": "dot"},
-                xaxis="x",
-                yaxis="y",
-            )
-        )
-    return fig
+    traces = [
+        {
+            "type": "scatter",
+            "x": t,
+            "y": (100 * err[:, h]).tolist(),
+            "name": f"B1 {name} [cm]",
+            "line": {"color": color, "dash": "dot"},
+            "xaxis": "x",
+            "yaxis": "y",
+        }
+        for h, (name, color) in enumerate((("left", "#7fb2d9"), ("right", "#eb8f8f")))
+    ]
+    return {**fig, "data": [*fig["data"], *traces]}
 
 
 class ClosedLoopPanel:

@@ -39,7 +39,7 @@ from ambit_lab.planner.fan import (
 from ambit_lab.tasks import Task, load_task_file, read_shard, task_from_dict, task_to_dict
 from ambit_lab.viz.fan import fan_styles, sample_styles
 from ambit_lab.viz.playback import Execution, execution_figure
-from ambit_lab.viz.plot_cursor import TimeCursor, figure_dict
+from ambit_lab.viz.plot_cursor import TimeCursor
 from ambit_lab.viz.rerun_rollout import export_rollout_rrd
 from ambit_lab.viz.workbench.author_panel import AuthorPanel
 from ambit_lab.viz.workbench.clock import PlaybackClock
@@ -579,7 +579,7 @@ class Tab:
         if b1 is not None:
             fig = b1_overlay(fig, b1)  # B1's hand errors beside ours after a closed loop
         note = f", stopped at {ex.t_end_s:.2f} s" if ex.stopped_early else ""
-        return figure_dict(fig), f"{ex.label}{note}"
+        return fig, f"{ex.label}{note}"
 
     def _show_execution_parts(self, parts: tuple[dict[str, Any], str]) -> None:
         self.state.notes["execution"] = parts[1]
@@ -587,7 +587,7 @@ class Tab:
 
     def play_from_job(self, ex: Execution) -> None:
         """Show the execution ``ex`` (set in the state by a job) and put the clock at 0, from
-        the job's thread: its figure (30-60 ms of pure Python) is built without the tab's
+        the job's thread: its figure (a few ms of pure Python) is built without the tab's
         lock, after the gate (other tabs' answers first); nothing is shown when the tab has
         moved on to another execution meanwhile."""
         self.wait_for_answers()
