@@ -5,7 +5,7 @@ angles [deg], all deviations from home), one line per oracle candidate coloured 
 and faded, the selected one blue and wider) and one dashed line per drawn sample
 (:func:`~ambit_lab.viz.fan.sample_styles`).
 
-The lines of one style in one subplot share a trace (:func:`merge_lines`; about 50 traces for
+The lines of one style in one subplot share a trace (about 50 traces for
 41 candidates and 16 samples instead of 456): in headless Chromium a ``Plotly.react`` of the
 figure with one trace per line took 350-600 ms, whatever changed, which a time cursor moving
 at 4 Hz cannot afford. Each trace's ``meta`` says ``{"kind": "oracle" | "sample",
@@ -92,73 +92,81 @@ def curve_points(lines: CoordLines, tol: float = SIMPLIFY_TOL) -> Points:
     return out
 
 
+#: A curve's style: (colour, dash, width [px], opacity).
+Style = tuple[str, str, float, float]
+HOVER = "%{text}<br>t %{x:.2f} s: %{y:.2f}<extra></extra>"
+
+
+def _styles(lines: CoordLines, dash: str) -> list[Style]:
+    """Each line's style (K,), the same in every subplot."""
+    st = lines.style
+    return [
+        (
+            "rgb({},{},{})".format(*(int(v) for v in st.rgb[k])),
+            "dot" if st.dotted[k] else dash,
+            SELECTED_WIDTH if st.wide[k] else LINE_WIDTH,
+            round(float(st.opacity[k]), 3),
+        )
+        for k in range(len(lines.labels))
+    ]
+
+
+def _trace(c: int, kind: str, ks: list[int], style: Style) -> dict[str, Any]:
+    color, dash, width, opacity = style
+    ax = axis_suffix(c)
+    return {
+        "type": "scatter",
+        "mode": "lines",
+        "xaxis": f"x{ax}",
+        "yaxis": f"y{ax}",
+        "meta": {"kind": kind, "k": ks, "coord": c},
+        "line": {"color": color, "width": width, "dash": dash},
+        "opacity": opacity,
+        "showlegend": False,
+    }
+
+
 def _lines(lines: CoordLines, points: Points, kind: str, dash: str) -> list[dict[str, Any]]:
     """One trace per line per coordinate (trace i: coordinate i // K, line i % K)."""
-    st = lines.style
+    styles = _styles(lines, dash)
     out = []
     for c in range(N_COORDS):
-        ax = axis_suffix(c)
         for k, label in enumerate(lines.labels):
-            r, g, b = (int(v) for v in st.rgb[k])
             x, y = points[c][k]
-            out.append(
-                {
-                    "type": "scatter",
-                    "mode": "lines",
-                    "x": x,
-                    "y": y,
-                    "xaxis": f"x{ax}",
-                    "yaxis": f"y{ax}",
-                    "name": label,
-                    "meta": {"kind": kind, "k": [k], "coord": c},
-                    "line": {
-                        "color": f"rgb({r},{g},{b})",
-                        "width": SELECTED_WIDTH if st.wide[k] else LINE_WIDTH,
-                        "dash": "dot" if st.dotted[k] else dash,
-                    },
-                    "opacity": round(float(st.opacity[k]), 3),
-                    "showlegend": False,
-                    "hovertemplate": f"{label}<br>t %{{x:.2f}} s: %{{y:.2f}}<extra></extra>",
-                }
-            )
+            tr = _trace(c, kind, [k], styles[k])
+            tr |= {"x": x, "y": y, "name": label}
+            tr["hovertemplate"] = f"{label}<br>t %{{x:.2f}} s: %{{y:.2f}}<extra></extra>"
+            out.append(tr)
     return out
 
 
-def merge_lines(traces: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The traces of one subplot and one style joined into one trace (curves separated by a
-    gap), in first-seen order: about 6 traces per subplot instead of one per curve. Each
-    point's ``text`` is its curve's label (the hover names the candidate); ``meta["k"]`` lists
-    the curves, in order."""
-    groups: dict[tuple, dict[str, Any]] = {}
-    for tr in traces:
-        line = tr["line"]
-        key = (
-            tr["xaxis"],
-            tr["meta"]["kind"],
-            line["color"],
-            line["dash"],
-            line["width"],
-            tr["opacity"],
-        )
-        g = groups.get(key)
-        if g is None:
-            g = groups[key] = {
-                **{k: v for k, v in tr.items() if k not in ("x", "y", "name", "hovertemplate")},
-                "meta": {**tr["meta"], "k": []},
-                "x": [],
-                "y": [],
-                "text": [],
-                "hovertemplate": "%{text}<br>t %{x:.2f} s: %{y:.2f}<extra></extra>",
-            }
-        if g["x"]:
-            g["x"].append(None)
-            g["y"].append(None)
-            g["text"].append("")
-        g["x"] += tr["x"]
-        g["y"] += tr["y"]
-        g["text"] += [tr["name"].split()[0]] * len(tr["x"])
-        g["meta"]["k"] += tr["meta"]["k"]
-    return list(groups.values())
+def _merged(lines: CoordLines, points: Points, kind: str, dash: str) -> list[dict[str, Any]]:
+    """The lines of one style in one subplot joined into one trace (curves separated by a
+    gap), styles in first-seen order: about 6 traces per subplot instead of one per curve.
+    Each point's ``text`` is its curve's label (the hover names the candidate); ``meta["k"]``
+    lists the curves, in order."""
+    groups: dict[Style, list[int]] = {}
+    for k, style in enumerate(_styles(lines, dash)):
+        groups.setdefault(style, []).append(k)
+    names = [label.split()[0] for label in lines.labels]
+    out = []
+    for c in range(N_COORDS):
+        for style, ks in groups.items():
+            x: list[float | None] = []
+            y: list[float | None] = []
+            text: list[str] = []
+            for k in ks:
+                if x:
+                    x.append(None)
+                    y.append(None)
+                    text.append("")
+                px, py = points[c][k]
+                x += px
+                y += py
+                text += [names[k]] * len(px)
+            tr = _trace(c, kind, list(ks), style)
+            out.append(tr | {"x": x, "y": y, "text": text, "hovertemplate": HOVER})
+    return out
 
 
 def coordinate_figure(
@@ -179,7 +187,7 @@ def coordinate_figure(
         names: the 8 subplot titles (:func:`coord_names`).
         revision: the data's revision (``layout.datarevision``).
         per_candidate: one trace per curve per coordinate (8 (K + S) traces); by default the
-            curves of one style in one subplot share a trace (:func:`merge_lines`): in
+            curves of one style in one subplot share a trace: in
             headless Chromium ``Plotly.react`` of 328 traces took 350-600 ms, whatever changed.
         tol: each curve keeps the samples Ramer-Douglas-Peucker keeps at this fraction of its
             subplot's span (0: every sample).
@@ -203,11 +211,12 @@ def coordinate_figure(
             curve_points(oracle, tol),
             None if samples is None else curve_points(samples, tol),
         )
-    data = _lines(oracle, points[0], "oracle", "solid")
+    build = _lines if per_candidate else _merged
+    data = build(oracle, points[0], "oracle", "solid")
     if samples is not None and len(samples.labels) and points[1] is not None:
-        data += _lines(samples, points[1], "sample", "dash")
+        data += build(samples, points[1], "sample", "dash")
     if not per_candidate:  # the wide (selected, chosen) lines drawn last, on top
-        data = sorted(merge_lines(data), key=lambda tr: tr["line"]["width"] > LINE_WIDTH)
+        data = sorted(data, key=lambda tr: tr["line"]["width"] > LINE_WIDTH)
     return {"data": data, "layout": layout}
 
 
@@ -219,5 +228,4 @@ __all__ = [
     "coord_names",
     "coordinate_figure",
     "curve_points",
-    "merge_lines",
 ]
