@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +29,30 @@ def _ours(**kw: Any) -> dict[str, Any]:
     return PLANNER_SPEC | kw
 
 
-def e4_rows(k_sweep: tuple[int, ...] = (8, 32, 64)) -> list[Row]:
+#: The paper's G1 figures (Sec. V-E), where it gives them; the rest of Table IV is the R1's.
+PAPER_G1: dict[str, dict[str, float]] = {
+    "ours": {"mild": 0.85, "strict": 0.77, "anticipatory": 0.69},
+    "b1": {"mild": 0.53, "strict": 0.45, "anticipatory": 0.61},
+    "nopreview_soft": {"mild": 0.47},
+    "b1_cap0.25": {"mild": 0.46},
+    "b1_cap0.4": {"mild": 0.46},
+}
+PAPER_G1_PAIRED = "82 / 4 (mild)"  # ours wins / B1 wins per episode-run (Sec. V-E)
+
+
+def e4_rows(k_sweep: tuple[int, ...] = (8, 32, 64), robot: str = "r1") -> list[Row]:
     """Every row of the paper's Table IV (with its figures: mild / strict / anticipatory /
     boundary error [cm] / switches), the two latency rows, B1 with its pelvis speed cap raised
     to 0.25 and 0.40 m/s (the paper: success falls, 0.74 to 0.62 on the R1, to 0.46 on the G1)
-    and the K sweep."""
+    and the K sweep. ``robot="g1"``: each row with the paper's G1 figures (:data:`PAPER_G1`;
+    none where Sec. V-E gives none)."""
+    rows = _r1_rows(k_sweep)
+    if robot == "g1":
+        rows = [replace(r, paper=PAPER_G1.get(r.name, {})) for r in rows]
+    return rows
+
+
+def _r1_rows(k_sweep: tuple[int, ...]) -> list[Row]:
 
     def paper(m: float, s: float, a: float | None, b: float | None, sw: float | None) -> dict:
         return {"mild": m, "strict": s, "anticipatory": a, "boundary_err_cm": b, "switches": sw}
@@ -141,7 +161,7 @@ def run(
     from ambit_lab.experiments.figures import closed_loop_figure
 
     root = Path(out)
-    rows = select_rows(e4_rows(), cfg.rows)
+    rows = select_rows(e4_rows(robot=cfg.robot), cfg.rows)
     result = run_closed_loop("e4", root, rows, cfg, progress=progress, on_done=on_done)
     (root / TABLE_JSON).write_text(json.dumps(result, indent=2) + "\n")
     (root / TABLE_MD).write_text(table_markdown(result))
@@ -150,4 +170,13 @@ def run(
     return result
 
 
-__all__ = ["FIGURE", "PAPER_LATENCY_S", "TABLE_JSON", "TABLE_MD", "e4_rows", "run"]
+__all__ = [
+    "FIGURE",
+    "PAPER_G1",
+    "PAPER_G1_PAIRED",
+    "PAPER_LATENCY_S",
+    "TABLE_JSON",
+    "TABLE_MD",
+    "e4_rows",
+    "run",
+]

@@ -17,6 +17,7 @@ from ambit_lab.experiments.closed_loop_stats import fmt_est
 from ambit_lab.experiments.e0 import FIGURES as E0_FIGURES
 from ambit_lab.experiments.e0 import PAPER as E0_PAPER
 from ambit_lab.experiments.e3 import PAPER as E3_PAPER
+from ambit_lab.experiments.e4 import PAPER_G1, PAPER_G1_PAIRED
 
 NOT_YET = "not yet measured"
 METHODS3 = ("ours", "b1", "b4")  # the E3 columns the paper reports
@@ -114,17 +115,6 @@ def _e1e2(res: Path) -> tuple[str, dict[str, Any] | None]:
     return t.text(), d
 
 
-#: The paper's G1 figures (Sec. V-E) where they differ from the R1's Table IV.
-PAPER_G1_E4 = {
-    "ours": "0.85 / 0.77",
-    "b1": "0.53 / 0.45",
-    "nopreview_soft": "0.47 / ",
-    "anticipatory_ours": "69%",
-    "anticipatory_b1": "61%",
-    "paired": "82 / 4 (mild)",
-}
-
-
 def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
     path = res / sub / "table_e4.json"
     d = _load(path)
@@ -149,8 +139,9 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
             else (f"{fmt_est(r['success_mild'])} / {_num(r['success_strict']['mean'])}")
         )
         paper = f"{p.get('mild', '')} / {p.get('strict', '')}" if p else ""
-        if robot == "g1":
-            paper = PAPER_G1_E4.get(name, "")
+        if robot == "g1":  # (files written before e4_rows knew the G1's figures)
+            g = PAPER_G1.get(name, {})
+            paper = f"{g.get('mild', '')} / {g.get('strict', '')}" if g else ""
         t.add(f"{label}: success mild [CI] / strict", ours, paper)
     for name, label in (("ours", "ours"), ("b1", "B1")):
         r = rows.get(name)
@@ -158,7 +149,7 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
         t.add(
             f"{label}: anticipatory share",
             NOT_YET if a is None else f"{100 * a:.0f}%",
-            PAPER_G1_E4[f"anticipatory_{name}"]
+            f"{PAPER_G1[name]['anticipatory']:.0%}"
             if robot == "g1"
             else {"ours": "48%", "b1": "35%"}[name],
         )
@@ -169,7 +160,7 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
             "ours vs B1, paired wins / losses (mild; strict)",
             f"{pc['mild']['wins']} / {pc['mild']['losses']}; "
             f"{pc['strict']['wins']} / {pc['strict']['losses']}",
-            PAPER_G1_E4["paired"] if robot == "g1" else "69 / 20; 127 / 18",
+            PAPER_G1_PAIRED if robot == "g1" else "69 / 20; 127 / 18",
         )
     return t.text(), d
 

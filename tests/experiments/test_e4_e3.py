@@ -72,3 +72,13 @@ def test_e3_shifts_hold_at_home_and_rows_cover_the_table() -> None:
         for m in ("ours", "flow", "b1", "b4"):
             assert f"{shift}__{m}" in names
     assert {"payload0.5__ours", "payload1__b1", "payload1__b4"} <= names
+
+
+def test_g1_rows_carry_the_papers_g1_figures() -> None:
+    """On the G1 the table sets ours beside Sec. V-E's figures, not the R1's Table IV, and a
+    row the paper gives no G1 figure for has none."""
+    r1 = {r.name: r.paper for r in e4_rows()}
+    g1 = {r.name: r.paper for r in e4_rows(robot="g1")}
+    assert r1.keys() == g1.keys()
+    assert (r1["ours"]["strict"], g1["ours"]["strict"]) == (0.74, 0.77)
+    assert g1["b1"]["mild"] == 0.53 and g1["ours_hard"] == {}
