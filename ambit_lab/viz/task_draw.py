@@ -97,6 +97,7 @@ class GhostRobots:
         self.meshes: dict[int, BodyMesh] = lod_meshes(model, face_ratio)
         self.nodes: list[viser.BatchedMeshHandle] = []
         self._n = 0
+        self._hidden = False
 
     def set_poses(self, datas: list[mujoco.MjData], colors: np.ndarray | None = None) -> None:
         """One ghost per ``MjData`` (kinematics fresh); an empty list hides them all."""
@@ -130,12 +131,32 @@ class GhostRobots:
                     node.batched_positions = pos[b]
                     node.batched_wxyzs = quat[b]
                     node.batched_colors = rgb
+                    if self._hidden:
+                        node.visible = True
+            self._hidden = False
+
+    @property
+    def shown(self) -> bool:
+        """Some ghost is in the scene and visible."""
+        return bool(self.nodes) and not self._hidden
+
+    def hide(self) -> None:
+        """Hide the ghosts, keeping their meshes in the scene: showing the same number again
+        sends poses only (re-adding them sent every body's geometry, 20 ms of the server's
+        event loop for the closed loop's B1 ghost)."""
+        if self.nodes and not self._hidden:
+            with self.api.atomic():
+                for node in self.nodes:
+                    node.visible = False
+            self._hidden = True
 
     def clear(self) -> None:
+        """Remove the ghosts from the scene."""
         for node in self.nodes:
             node.remove()
         self.nodes = []
         self._n = 0
+        self._hidden = False
 
 
 __all__ = [

@@ -58,7 +58,7 @@ def test_closed_loop_in_chromium(workbench: Any) -> None:
             # both robots at mid-task on the one clock: ours (main), B1 (orange ghost)
             tab.seek(0.5 * tab.state.duration_s)
             assert tab.wait_idle(60.0)
-            assert tab.closed_loop.playing and tab.closed_loop.ghost.nodes
+            assert tab.closed_loop.playing and tab.closed_loop.ghost.shown
             page.get_by_text("closed loop 1: done").scroll_into_view_if_needed()
             time.sleep(1.5)
             page.screenshot(path=str(SHOTS / "08_closed_loop.png"))

@@ -104,12 +104,12 @@ def test_closed_loop_equals_ambit_rollout(
     assert s.state.execution is cl.ours.execution and s.closed_loop.playing
     s.seek(1.5)
     assert s.wait_idle()
-    assert len(s.closed_loop.ghost.nodes) > 0
+    assert s.closed_loop.ghost.shown
     names = [tr.get("name") for tr in s.gui.exec_plot.figure["data"]]
     assert "B1 left [cm]" in names and "left hand [cm]" in names
     s.select(0)  # a dataset candidate: the closed loop's ghost goes
     assert s.wait_idle()
-    assert not s.closed_loop.playing and not s.closed_loop.ghost.nodes
+    assert not s.closed_loop.playing and not s.closed_loop.ghost.shown
 
 
 def test_cancel_stops_a_closed_loop(open_tab: Callable[[], Any]) -> None:

@@ -291,7 +291,7 @@ class ClosedLoopPanel:
         if not self.playing:
             if self._ghost_shown:
                 self._ghost_shown = False
-                self.tab.scene.painter.submit("closed_loop_b1", self.ghost.clear)
+                self.tab.scene.painter.submit("closed_loop_b1", self.ghost.hide)
             return
         assert cl.b1 is not None
         qpos = self.tab.data.robot.qpos_from_q(cl.b1.execution.q_at(t_s))
