@@ -337,8 +337,9 @@ def _accumulate(acc: dict[str, float], before: dict[str, float], after: dict[str
 
 
 def _pooled(blocks: list[dict[str, Any]]) -> dict[str, list[float]]:
-    """The edit times [ms] of several blocks, one list per edit."""
-    return {e: [x for b in blocks for x in b[e]] for e in EDITS}
+    """A user's results of several blocks, one list per series (times [ms], send times [s];
+    not the final text), in block order."""
+    return {k: [x for b in blocks for x in b[k]] for k in blocks[0] if k != "text"}
 
 
 def run_wire(
@@ -426,14 +427,7 @@ def run_wire(
             loops += [ms / 1e3 for ms in looped["closed_loop"]]
         if interleave:
             singles.append(alone())
-        loaded = [
-            {
-                k: [x for blk in block_results for x in blk[i][k]]
-                for k in block_results[0][i]
-                if k != "text"
-            }
-            for i in range(5)
-        ]
+        loaded = [_pooled([blk[i] for blk in block_results]) for i in range(5)]
         if interleave:  # each load block against the rounds alone around it
             bases = [
                 {e: median(_pooled(singles[b : b + 2])[e]) for e in EDITS} for b in range(blocks)
@@ -443,7 +437,7 @@ def run_wire(
                     e: [bases[b][e] for b, blk in enumerate(block_results) for _ in blk[i][e]]
                     for e in EDITS
                 }
-        single = {k: [x for s in singles for x in s[k]] for k in singles[0] if k != "text"}
+        single = _pooled(singles)
         extra = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
         if tracer is not None and trace is not None:
             tracer.uninstall()

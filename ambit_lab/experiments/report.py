@@ -17,7 +17,7 @@ from ambit_lab.experiments.closed_loop_stats import fmt_est
 from ambit_lab.experiments.e0 import FIGURES as E0_FIGURES
 from ambit_lab.experiments.e0 import PAPER as E0_PAPER
 from ambit_lab.experiments.e3 import PAPER as E3_PAPER
-from ambit_lab.experiments.e4 import PAPER_G1, PAPER_G1_PAIRED
+from ambit_lab.experiments.e4 import PAPER_G1_PAIRED, e4_rows
 
 NOT_YET = "not yet measured"
 METHODS3 = ("ours", "b1", "b4")  # the E3 columns the paper reports
@@ -121,6 +121,7 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
     rows = _rows_by_name(d)
     n = "" if d is None else f", {d['episodes']} episodes x {d['seeds']} seed(s), {d['scale']}"
     t = _Table(f"E4, {robot.upper()}: closed loop{n}", str(path))
+    papers = {row.name: row.paper for row in e4_rows(robot=robot)}
     for name, label in (
         ("ours", "ours (soft) + fallback"),
         ("b1", "B1 reactive QP"),
@@ -132,16 +133,13 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
         r = rows.get(name)
         if r is None and d is not None and name not in (d.get("config", {}).get("rows") or [name]):
             continue  # a run of chosen rows (e.g. the three-seed headline rows)
-        p = r["paper"] if r else {}
+        p = papers.get(name, {}) if r else {}
         ours = (
             NOT_YET
             if r is None
             else (f"{fmt_est(r['success_mild'])} / {_num(r['success_strict']['mean'])}")
         )
         paper = f"{p.get('mild', '')} / {p.get('strict', '')}" if p else ""
-        if robot == "g1":  # (files written before e4_rows knew the G1's figures)
-            g = PAPER_G1.get(name, {})
-            paper = f"{g.get('mild', '')} / {g.get('strict', '')}" if g else ""
         t.add(f"{label}: success mild [CI] / strict", ours, paper)
     for name, label in (("ours", "ours"), ("b1", "B1")):
         r = rows.get(name)
@@ -149,9 +147,7 @@ def _e4(res: Path, robot: str, sub: str) -> tuple[str, dict[str, Any] | None]:
         t.add(
             f"{label}: anticipatory share",
             NOT_YET if a is None else f"{100 * a:.0f}%",
-            f"{PAPER_G1[name]['anticipatory']:.0%}"
-            if robot == "g1"
-            else {"ours": "48%", "b1": "35%"}[name],
+            f"{papers[name]['anticipatory']:.0%}",
         )
     r = rows.get("ours")
     if r and "paired_vs_reference" in r:

@@ -132,6 +132,22 @@ def execution_series(robot: Robot, task: Task, ex: Execution) -> Series:
     return Series(ex.t_s, err, margin, speed)
 
 
+def line_trace(t: list[float], y: np.ndarray, name: str, row: int, **line: str) -> dict[str, Any]:
+    """One line of an execution figure (plotly JSON): ``y`` (E,) at times ``t`` [s] in subplot
+    ``row`` (0: hand errors, 1: CoM margin, 2: pelvis speed), ``line`` its style (``color``,
+    ``dash``)."""
+    sfx = axis_suffix(row)
+    return {
+        "type": "scatter",
+        "x": t,
+        "y": np.asarray(y, dtype=float).tolist(),
+        "name": name,
+        "line": line,
+        "xaxis": f"x{sfx}",
+        "yaxis": f"y{sfx}",
+    }
+
+
 def execution_figure(
     series: Series, tolerance: str, t_sat_s: float | None, t_rec_s: float | None
 ) -> dict[str, Any]:
@@ -147,23 +163,11 @@ def execution_figure(
     layout = subplot_layout(3, 1, ("", "", ""), v_gap=0.06)
     t = np.asarray(series.t_s, dtype=float).tolist()
 
-    def line(y: np.ndarray, name: str, color: str, row: int) -> dict[str, object]:
-        sfx = axis_suffix(row)
-        return {
-            "type": "scatter",
-            "x": t,
-            "y": np.asarray(y, dtype=float).tolist(),
-            "name": name,
-            "line": {"color": color},
-            "xaxis": f"x{sfx}",
-            "yaxis": f"y{sfx}",
-        }
-
     data = [
-        line(100 * series.err_pos_m[:, 0], "left hand [cm]", "#1f77b4", 0),
-        line(100 * series.err_pos_m[:, 1], "right hand [cm]", "#d62728", 0),
-        line(100 * series.com_support_margin_m, "CoM margin [cm]", "#2ca02c", 1),
-        line(series.pelvis_speed_mps, "pelvis [m/s]", "#9467bd", 2),
+        line_trace(t, 100 * series.err_pos_m[:, 0], "left hand [cm]", 0, color="#1f77b4"),
+        line_trace(t, 100 * series.err_pos_m[:, 1], "right hand [cm]", 0, color="#d62728"),
+        line_trace(t, 100 * series.com_support_margin_m, "CoM margin [cm]", 1, color="#2ca02c"),
+        line_trace(t, series.pelvis_speed_mps, "pelvis [m/s]", 2, color="#9467bd"),
     ]
     shapes: list[dict[str, object]] = [
         {
@@ -222,4 +226,4 @@ def execution_figure(
     return {"data": data, "layout": layout}
 
 
-__all__ = ["Execution", "Series", "execution_figure", "execution_series"]
+__all__ = ["Execution", "Series", "execution_figure", "execution_series", "line_trace"]

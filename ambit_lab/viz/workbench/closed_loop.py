@@ -31,7 +31,7 @@ from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.latency import LatencyCfg
 from ambit_lab.planner.methods import MethodCfg
 from ambit_lab.tasks import Task
-from ambit_lab.viz.playback import Execution
+from ambit_lab.viz.playback import Execution, line_trace
 from ambit_lab.viz.task_draw import GhostRobots
 from ambit_lab.viz.workbench.jobs import JobCancelledError
 from ambit_lab.viz.workbench.loop_process import InThread, Runner
@@ -166,15 +166,7 @@ def b1_overlay(fig: dict[str, Any], b1: Execution) -> dict[str, Any]:
     t = np.asarray(b1.record.t_s, dtype=float).tolist()
     err = b1.record.err_pos_m  # (N, 2) [m]
     traces = [
-        {
-            "type": "scatter",
-            "x": t,
-            "y": (100 * err[:, h]).tolist(),
-            "name": f"B1 {name} [cm]",
-            "line": {"color": color, "dash": "dot"},
-            "xaxis": "x",
-            "yaxis": "y",
-        }
+        line_trace(t, 100 * err[:, h], f"B1 {name} [cm]", 0, color=color, dash="dot")
         for h, (name, color) in enumerate((("left", "#7fb2d9"), ("right", "#eb8f8f")))
     ]
     return {**fig, "data": [*fig["data"], *traces]}
