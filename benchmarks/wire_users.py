@@ -11,6 +11,7 @@ Plans (dicts, sent by the benchmark, which knows each tab's fan and so the count
 - ``{"kind": "closed_loop", "first_run": n}``: "Run closed loop" until "closed loop n: done",
   again and again until the benchmark sends ``"stop"``. Returns ``{"closed_loop": [...],
   "text": ...}``.
+- ``{"kind": "idle"}``: nothing until ``"stop"``; returns ``{"closed_loop": [], "text": ...}``.
 """
 
 from __future__ import annotations
@@ -87,6 +88,9 @@ def user(port: int, conn: Any, timeout_s: float) -> None:
         while (plan := conn.recv()) != "bye":
             if plan["kind"] == "edit":
                 conn.send(_edits(c, plan, timeout_s))
+            elif plan["kind"] == "idle":  # the tab stays open, its user does nothing
+                conn.recv()  # the benchmark's "stop"
+                conn.send({"closed_loop": [], "text": c.text()})
             else:
                 conn.send(_closed_loops(c, plan, conn, timeout_s))
     except Exception as err:  # handed to the benchmark

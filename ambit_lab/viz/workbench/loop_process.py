@@ -207,6 +207,12 @@ class LoopProcesses:
                 if w.proc.is_alive():
                     self._idle.append(w)
 
+    def ready(self) -> None:
+        """Block until one worker is idle (spawned now if none is): a closed loop started next
+        does not wait for a worker's start."""
+        with self.worker():
+            pass
+
     def warm(self) -> None:
         """Spawn one worker ahead of the first closed loop (in the background)."""
 
