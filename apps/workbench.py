@@ -17,16 +17,11 @@ Features:
   refilters the fan and the samples, and answers before the 3-D view redraws;
 - save / load the tab's state as JSON, export the execution as a rerun ``.rrd``.
 
-Each browser tab is served by a process of its own behind the one port (a tab's answers share
-an interpreter with no other tab's work; ``--no-tab-processes``: every tab a thread of this
-process).
-
 Run: ``ambit app`` or ``.venv/bin/python apps/workbench.py --robot r1 --port 8080``.
 """
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Literal
 
@@ -36,8 +31,6 @@ import viser
 from ambit_lab.model import load_robot
 from ambit_lab.viz.viser_robot import serve_until_interrupted
 from ambit_lab.viz.workbench import Tab, Workbench, WorkbenchCfg, setup
-from ambit_lab.viz.workbench.front import FrontDoor
-from ambit_lab.viz.workbench.tab_processes import TabProcesses
 
 DEMO_DATA = Path(__file__).resolve().parents[1] / "data" / "r1_demo"  # the shipped R1 data
 
@@ -51,29 +44,16 @@ def main(
     port: int = 8080,
     face_ratio: float = WorkbenchCfg.face_ratio,
     shadows: bool = False,
-    tab_processes: bool = True,
 ) -> None:
-    """Serve the workbench at http://HOST:PORT until interrupted (Ctrl-C); ``tab_processes``:
-    each browser tab in a process of its own behind that one port (else threads of this one)."""
+    """Serve the workbench at http://HOST:PORT until interrupted (Ctrl-C)."""
     if host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: binding to {host}: the workbench has no authentication")
+    rob = load_robot(robot)
+    server = viser.ViserServer(host=host, port=port)
     if data == DEMO_DATA and robot != "r1":
         data = None  # the shipped data is the R1's
-    data = data if data is not None and data.exists() else None
     cfg = WorkbenchCfg(face_ratio=face_ratio, shadows=shadows)
-    if tab_processes:
-        door = FrontDoor(TabProcesses(robot, data, cfg), host=host, port=port)
-        print(f"workbench: http://{host}:{door.port} (a process per tab); Ctrl-C stops it")
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
-        finally:
-            door.close()
-        return
-    server = viser.ViserServer(host=host, port=port)
-    setup(server, load_robot(robot), data, cfg)
+    setup(server, rob, data if data is not None and data.exists() else None, cfg)
     serve_until_interrupted(server)
 
 

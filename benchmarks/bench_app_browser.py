@@ -44,8 +44,7 @@ from __future__ import annotations
 import dataclasses
 import json as json_lib
 import statistics
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Literal
@@ -67,9 +66,7 @@ from ambit_lab.viz.browser import (
     time_answer,
     wait_for_text_js,
 )
-from ambit_lab.viz.workbench import WorkbenchCfg, survivors
-from ambit_lab.viz.workbench.front import FrontDoor
-from ambit_lab.viz.workbench.tab_processes import RemoteTab, TabProcesses, resolve
+from ambit_lab.viz.workbench import survivors
 
 OUT = RESULTS / "app" / "bench_browser.json"
 #: Actions whose answer is new geometry: viser mounts it in a React commit after the frame that
@@ -143,87 +140,16 @@ def serve_workbench(**cfg: Any) -> Iterator[Any]:
         server.stop()
 
 
-def get(tab: Any, path: str) -> Any:
-    """A tab's attribute ``path`` (dotted), a local tab's or one in a tab process."""
-    return tab.get(path) if isinstance(tab, RemoteTab) else resolve(tab, path)
-
-
-def call(tab: Any, path: str, *args: Any) -> Any:
-    """Call a tab's method ``path``, a local tab's or one in a tab process."""
-    return tab.call(path, *args) if isinstance(tab, RemoteTab) else resolve(tab, path)(*args)
-
-
-class Served:
-    """The workbench under test, one server process (``wb``: its tabs are threads of this
-    process) or behind a front door (``door``: each tab a process of its own)."""
-
-    def __init__(self, wb: Any = None, door: FrontDoor | None = None) -> None:
-        self.wb, self.door = wb, door
-        self.port = door.port if door is not None else wb.server.get_port()
-
-    def connect(self, start: Callable[[], None]) -> Any:
-        """Call ``start`` (a user connects); the tab the server made for it."""
-        if self.door is None:
-            before = set(self.wb.sessions)
-            start()
-            return self.wb.new_session(before)
-        n = len(self.door.processes.taken)
-        start()
-        while len(self.door.processes.taken) <= n:
-            time.sleep(0.02)
-        return RemoteTab(self.door.processes.taken[n])
-
-    def warm_loops(self, tab: Any) -> None:
-        """The closed-loop worker that ``tab`` will use, spawned ahead (its start is not
-        load)."""
-        if self.door is not None:
-            call(tab, "loops.ready")
-        elif self.wb.loops is not None:
-            self.wb.loops.ready()
-
-    def kinds(self) -> dict[int, str]:
-        """pid -> kind of the processes serving the tabs."""
-        if self.door is None:
-            return {
-                w.proc.pid: "closed_loop_worker"
-                for w in (self.wb.loops._all if self.wb.loops else [])
-            }
-        out = {}
-        for p in self.door.processes.taken:
-            tab_pid, *loop_pids = p.ask("pids")
-            out[tab_pid] = "tab_processes"
-            out |= {pid: "closed_loop_worker" for pid in loop_pids}
-        return out
-
-
-@contextmanager
-def serve(tab_processes: bool, **cfg: Any) -> Iterator[Served]:
-    """The workbench (R1, the shipped demo data) with ``WorkbenchCfg(**cfg)`` (None values:
-    the defaults): in this process, or each tab in a process of its own behind a front door."""
-    if not tab_processes:
-        with serve_workbench(**cfg) as wb:
-            yield Served(wb=wb)
-        return
-    kw = {k: v for k, v in cfg.items() if v is not None}
-    door = FrontDoor(TabProcesses("r1", DEFAULT_DATA, WorkbenchCfg(**kw), spare=1))
-    try:
-        yield Served(door=door)
-    finally:
-        door.close()
-
-
-def open_tab(browser: Any, served: Served, viewport: dict[str, int] = VIEWPORT) -> tuple[Any, Any]:
+def open_tab(browser: Any, wb: Any, viewport: dict[str, int] = VIEWPORT) -> tuple[Any, Any]:
     """A new page on the workbench, loaded (counts shown, meshes drawn), and its tab (open one
-    page at a time: the tab is the one that appeared)."""
+    page at a time: the tab is the session that appeared)."""
+    before = set(wb.sessions)
     page = new_page(browser, viewport)
-
-    def start() -> None:
-        page.goto(f"http://127.0.0.1:{served.port}")
-        page.wait_for_function(wait_for_text_js("no constraints: survive:"), timeout=180_000)
-
-    tab = served.connect(start)
+    page.goto(f"http://127.0.0.1:{wb.server.get_port()}")
+    page.wait_for_function(wait_for_text_js("no constraints: survive:"), timeout=120_000)
+    (key,) = set(wb.sessions) - before
     page.wait_for_timeout(2000)  # meshes uploaded and drawn
-    return page, tab
+    return page, wb.sessions[key]
 
 
 def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[str, list[Answer]]:
@@ -232,7 +158,7 @@ def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[
     until the count changes (one input event each: Playwright fill). Leaves the box (at its
     own size when ``reps`` is even). Times [ms] of each: ``add_box``, ``edit_box``; an answer
     slower than ``timeout_s`` is an error."""
-    fan, tol = get(tab, "fan"), get(tab, "state.tolerance")
+    fan, tol = tab.fan, tab.state.tolerance
     add = page.get_by_role("button", name="Add keep-out box")
     clear = page.get_by_role("button", name="Clear constraints")
     box = default_keep_out_box(fan, tol)
@@ -273,7 +199,7 @@ def time_edits(page: Any, tab: Any, reps: int, timeout_s: float = 60.0) -> dict[
 
 def time_sample(page: Any, tab: Any, reps: int) -> list[Answer]:
     """Clicks on "Sample" until the page says the K samples of that click are drawn."""
-    k = get(tab, "state.sample.k")
+    k = tab.state.sample.k
     xy = center(page.get_by_role("button", name="Sample"))
     return [
         time_answer(page, lambda: page.mouse.click(*xy), f"drawn: {k} samples (run {i + 1})")
@@ -282,18 +208,12 @@ def time_sample(page: Any, tab: Any, reps: int) -> list[Answer]:
 
 
 def bench_workbench(
-    browser: Any,
-    reps: int,
-    face_ratio: float | None,
-    shadows: bool,
-    material: str | None,
-    tab_processes: bool = True,
+    browser: Any, reps: int, face_ratio: float | None, shadows: bool, material: str | None
 ) -> dict[str, list[Answer]]:
     """Add a keep-out box, clear it, again; then edit the box's x size back and forth; then
     sample (when the workbench has a Sample button)."""
-    cfg = {"face_ratio": face_ratio, "shadows": shadows, "material": material}
-    with serve(tab_processes, **cfg) as served:
-        page, tab = open_tab(browser, served)
+    with serve_workbench(face_ratio=face_ratio, shadows=shadows, material=material) as wb:
+        page, tab = open_tab(browser, wb)
         out = time_edits(page, tab, reps)
         if page.get_by_role("button", name="Sample").count():
             out["sample"] = time_sample(page, tab, reps)
@@ -302,18 +222,14 @@ def bench_workbench(
 
 
 def bench_sample_on_click(
-    browser: Any,
-    reps: int,
-    face_ratio: float | None,
-    shadows: bool,
-    material: str | None,
-    tab_processes: bool = True,
+    browser: Any, reps: int, face_ratio: float | None, shadows: bool, material: str | None
 ) -> list[Answer]:
     """ "Sample" with the draw made on the click (``WorkbenchCfg.sample_ahead`` off), the
     keep-out box of ``time_edits`` in place: the same action before session 11."""
-    cfg = {"face_ratio": face_ratio, "shadows": shadows, "material": material}
-    with serve(tab_processes, **cfg, sample_ahead=False) as served:
-        page, tab = open_tab(browser, served)
+    with serve_workbench(
+        face_ratio=face_ratio, shadows=shadows, material=material, sample_ahead=False
+    ) as wb:
+        page, tab = open_tab(browser, wb)
         page.get_by_role("button", name="Add keep-out box").click()
         page.wait_for_function(wait_for_text_js("constraints (1): survive:"), timeout=60_000)
         out = time_sample(page, tab, reps)
@@ -329,7 +245,6 @@ def main(
     shadows: bool = False,
     material: Literal["standard", "toon3", "toon5"] | None = None,
     on_click: bool = True,
-    tab_processes: bool = True,
 ) -> None:
     """Time the floor and the workbench's edits in one headless Chromium; print the medians
     and write them, with provenance, to ``out`` (None: do not write). ``on_click``: also time
@@ -340,10 +255,10 @@ def main(
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
         try:
             floor = bench_floor(browser, reps)
-            wb = bench_workbench(browser, reps, face_ratio, shadows, material, tab_processes)
+            wb = bench_workbench(browser, reps, face_ratio, shadows, material)
             if on_click:
                 wb["sample_on_click"] = bench_sample_on_click(
-                    browser, reps, face_ratio, shadows, material, tab_processes
+                    browser, reps, face_ratio, shadows, material
                 )
             floor_again = bench_floor(browser, reps)  # the machine's load may have changed
         finally:
@@ -373,7 +288,6 @@ def main(
     res["next_frame_samples_ms"] = next_frame
     res["reps"] = reps
     res["scene"] = {"face_ratio": face_ratio, "shadows": shadows, "material": material}
-    res["tab_processes"] = tab_processes
     if out is not None:
         write_json_with_provenance(out, res, browser=str(CHROMIUM))
     if json:

@@ -29,11 +29,9 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first] [--ab-period-s S [--ab-what answers_first|heartbeat]]
-[--trace PATH] [--interleave] [--tab-processes [--background-nice N]] [--no-closed-loops]``;
-``--tab-processes`` serves each tab from a process of its own behind a front door (as ``ambit
-app`` does; :mod:`ambit_lab.viz.workbench.front`), ``--background-nice N`` runs each tab's
-scene, plot and job threads N nicer than its answers; ``--no-closed-loops`` leaves the sixth
-tab idle (a diagnostic: what the five editors cost each other);
+[--trace PATH] [--interleave] [--no-closed-loops]``;
+``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
+cost each other, without the closed loops);
 ``--interleave`` (wire mode) alternates one round alone and one round under load, ``rounds``
 times, and one round alone at the end; each load round is held to the single-tab median of the
 rounds alone around it (the bar then moves with the machine's minutes, not across them);
@@ -64,17 +62,7 @@ import load_trace
 import numpy as np
 import tyro
 import wire_users
-from bench_app_browser import (
-    VIEWPORT,
-    Served,
-    call,
-    get,
-    median,
-    open_tab,
-    serve,
-    time_edits,
-    two_sizes,
-)
+from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
 
 from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import default_keep_out_box
@@ -238,12 +226,12 @@ def _closed_loops(page: Any, tab: Any, stop: threading.Event) -> list[float]:
     xy = center(page.get_by_role("button", name="Run closed loop"))
     times = []
     while not stop.is_set():
-        n = get(tab, "state.closed_loop.runs") + 1
+        n = tab.state.closed_loop.runs + 1
         t0 = time.perf_counter()
         page.mouse.click(*xy)
         page.wait_for_function(wait_for_text_js(f"closed loop {n}: done"), timeout=300_000)
         times.append(time.perf_counter() - t0)
-        while get(tab, "state.job.running"):  # the job ends just after the page says done
+        while tab.state.job.running:  # the job ends just after the page says done
             time.sleep(0.01)
     return times
 
@@ -253,7 +241,7 @@ def _edit_rounds(page: Any, tab: Any, rounds: int, reps: int) -> dict[str, list[
     out: dict[str, list[float]] = {e: [] for e in EDITS}
     clear = page.get_by_role("button", name="Clear constraints")
     for _ in range(rounds):
-        if len(get(tab, "state.constraints")):
+        if len(tab.state.constraints):
             page.mouse.click(*center(clear))
             page.wait_for_function(wait_for_text_js("no constraints: survive:"))
         try:
@@ -263,9 +251,8 @@ def _edit_rounds(page: Any, tab: Any, rounds: int, reps: int) -> dict[str, list[
             text = page.inner_text("body")
             i = text.find("survive")
             raise RuntimeError(
-                f"tab {get(tab, 'state.episode_index')}: state has "
-                f"{len(get(tab, 'state.constraints'))} constraint(s), counts "
-                f"{get(tab, 'state.counts')}; the page shows "
+                f"tab {tab.state.episode_index}: state has {len(tab.state.constraints)} "
+                f"constraint(s), counts {tab.state.counts}; the page shows "
                 f"{text[max(0, i - 80) : i + 60]!r}"
             ) from err
     return out
@@ -274,19 +261,20 @@ def _edit_rounds(page: Any, tab: Any, rounds: int, reps: int) -> dict[str, list[
 def _leaks(tabs: list[Any], texts: list[str]) -> dict[str, Any]:
     """Each tab's count is the library's for its own constraints (its state and the text its
     user sees, ``texts``); tabs differ where their edits do."""
-    own, keys = [], []
+    own = []
     for tab, text in zip(tabs, texts, strict=True):
-        cs, tol = get(tab, "state.constraints"), get(tab, "state.tolerance")
-        n = survivors(get(tab, "fan"), tol, cs)
-        own.append(get(tab, "state.counts.surviving") == n and f"survive: {n}" in text)
-        keys.append((get(tab, "state.episode_index"), json_lib.dumps(cs.to_dict()), len(cs)))
+        st = tab.state
+        n = survivors(tab.fan, st.tolerance, st.constraints)
+        own.append(st.counts.surviving == n and f"survive: {n}" in text)
+    keys = [
+        (t.state.episode_index, json_lib.dumps(t.state.constraints.to_dict())) for t in tabs[:-1]
+    ]
     return {
         "counts_are_own": all(own),
-        "editor_states_distinct": len(set(keys[:-1])) == len(keys) - 1,
-        "editors_with_one_box": sum(k[2] == 1 for k in keys[:-1]),
-        "closed_loop_tab_constraints": keys[-1][2],
-        "closed_loop_runs_used_no_constraints": get(tabs[-1], "state.closed_loop.n_constraints")
-        == 0,
+        "editor_states_distinct": len(set(keys)) == len(keys),
+        "editors_with_one_box": sum(len(t.state.constraints) == 1 for t in tabs[:-1]),
+        "closed_loop_tab_constraints": len(tabs[-1].state.constraints),
+        "closed_loop_runs_used_no_constraints": tabs[-1].state.closed_loop.n_constraints == 0,
     }
 
 
@@ -304,26 +292,26 @@ class Run:
     extra: dict[str, Any]
 
 
-def _user(ctx: Any, served: Served) -> tuple[Any, Any, Any]:
+def _user(ctx: Any, wb: Any) -> tuple[Any, Any, Any]:
     """Start one wire user's process; (process, its pipe end, its tab) once it is connected."""
+    before = set(wb.sessions)
     conn, child = ctx.Pipe()
-    proc = ctx.Process(target=wire_users.user, args=(served.port, child, TIMEOUT_S), daemon=True)
-
-    def start() -> None:
-        proc.start()
-        if not conn.poll(300.0):
-            raise TimeoutError("a wire user did not connect in 300 s")
-        if (msg := conn.recv()) != "connected":
-            raise RuntimeError(f"a wire user failed to connect: {msg}")
-
-    return proc, conn, served.connect(start)
+    proc = ctx.Process(
+        target=wire_users.user, args=(wb.server.get_port(), child, TIMEOUT_S), daemon=True
+    )
+    proc.start()
+    if not conn.poll(120.0):
+        raise TimeoutError("a wire user did not connect in 120 s")
+    if (msg := conn.recv()) != "connected":
+        raise RuntimeError(f"a wire user failed to connect: {msg}")
+    return proc, conn, wb.new_session(before)
 
 
 def _edit_plan(tab: Any, episode: int, rounds: int, reps: int, think_s: float) -> dict[str, Any]:
     """Show demo episode ``episode`` in ``tab``; the plan of its user, with the counts the
     library gives for the default box and its two x sizes."""
-    call(tab, "load_episode", episode)
-    fan, tol = get(tab, "fan"), get(tab, "state.tolerance")
+    tab.load_episode(episode)
+    fan, tol = tab.fan, tab.state.tolerance
     box = default_keep_out_box(fan, tol)
     n = survivors(fan, tol, ConstraintSet((box,)))
     return {
@@ -370,8 +358,6 @@ def run_wire(
     ab_period_s: float = 0.0,
     ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
     interleave: bool = False,
-    tab_processes: bool = False,
-    background_nice: int | None = None,
     closed_loops: bool = True,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
@@ -389,22 +375,21 @@ def run_wire(
         "gc_freeze": gc_freeze,
         "loop_nice": loop_nice,
         "answers_first": answers_first,
-        "background_nice": background_nice,
     }
     blocks, per_block = (rounds, 1) if interleave else (1, rounds)
-    if tab_processes and (trace or ab_period_s):
-        raise SystemExit("--trace and --ab-period-s look inside one server process: drop them")
-    with serve(tab_processes, **cfg, closed_loop_processes=loop_processes) as served:
-        users = [_user(ctx, served) for _ in range(6)]
-        served.warm_loops(users[5][2])
+    with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
+        if wb.loops is not None:  # the closed-loop worker spawned ahead (its start is not load)
+            wb.loops.ready()
+        users = [_user(ctx, wb) for _ in range(6)]
         _log("six users connected")
         editors = zip(users[:5], EDITOR_EPISODES, strict=True)
         plans = [_edit_plan(t, ep, per_block, reps, think_s) for (_, _, t), ep in editors]
         for _, _, t in users[:5]:  # a page shows its episode (fan, figures) before its user edits
-            if not call(t, "wait_idle", 60.0):
+            if not t.wait_idle(60.0):
                 raise TimeoutError("a tab did not finish drawing its episode in 60 s")
         _, loop_conn, loop_tab = users[5]
-        kinds = {p.pid: "wire_users" for p, _, _ in users} | served.kinds()
+        kinds = {p.pid: "wire_users" for p, _, _ in users}
+        kinds |= {w.proc.pid: "closed_loop_worker" for w in (wb.loops._all if wb.loops else [])}
         acc_single: dict[str, float] = {}
         acc_load: dict[str, float] = {}
         single_s = load_s = 0.0
@@ -425,17 +410,16 @@ def run_wire(
         tracer = ab = None
         for b in range(blocks):
             singles.append(alone())
-            first = get(loop_tab, "state.closed_loop.runs") + 1
+            first = loop_tab.state.closed_loop.runs + 1
             if closed_loops:
                 loop_conn.send({"kind": "closed_loop", "first_run": first, "think_s": think_s})
-                while not get(loop_tab, "state.job.running"):  # the first closed loop started
+                while not loop_tab.state.job.running:  # the first closed loop has started
                     time.sleep(0.01)
             else:  # (a diagnostic: what the five editors cost each other, alone)
                 loop_conn.send({"kind": "idle"})
             what = "closed loop running" if closed_loops else "sixth tab idle"
             _log(f"{what}; five users editing (block {b + 1} of {blocks})")
             if b == 0:
-                wb = served.wb
                 tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
                 ab = _alternation(wb, ab_what, ab_period_s) if ab_period_s else None
             cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
@@ -588,25 +572,20 @@ def _write_trace(
 
 
 def run_browser(
-    reps: int,
-    rounds: int,
-    vp: dict[str, int],
-    face_ratio: float | None,
-    answers_first: bool,
-    tab_processes: bool = False,
+    reps: int, rounds: int, vp: dict[str, int], face_ratio: float | None, answers_first: bool
 ) -> Run:
     """The load check with six headless Chromium pages (each its own browser)."""
     b = Browsers()
     stop = threading.Event()  # ends the closed-loop runner
     reniced = [0]
-    with serve(tab_processes, face_ratio=face_ratio, answers_first=answers_first) as served:
+    with serve_workbench(face_ratio=face_ratio, answers_first=answers_first) as wb:
         try:
             pages: list[Any] = []
             tabs: list[Any] = []
 
             def open_one() -> None:
                 i = b.add()
-                page, tab = b.call(i, lambda br: open_tab(br, served, vp))
+                page, tab = b.call(i, lambda br: open_tab(br, wb, vp))
                 b.call(i, lambda _: page.set_default_timeout(1e3 * TIMEOUT_S))
                 renice_browsers()
                 pages.append(page)
@@ -615,7 +594,7 @@ def run_browser(
             open_one()  # the single-tab phase: this page alone
             _log("page 1 open; single-tab edits")
             ep0 = EDITOR_EPISODES[0]
-            call(tabs[0], "load_episode", ep0)
+            tabs[0].load_episode(ep0)
             _wait_episode(b, 0, pages[0], ep0)
             cpu0 = cpu_snapshot()
             t0 = time.perf_counter()
@@ -626,7 +605,7 @@ def run_browser(
                 open_one()
                 _log(f"page {len(pages)} open")
             for i, ep in enumerate(EDITOR_EPISODES):
-                call(tabs[i], "load_episode", ep)
+                tabs[i].load_episode(ep)
             for i, ep in enumerate(EDITOR_EPISODES):
                 _wait_episode(b, i, pages[i], ep)
             runner = b.submit(5, lambda _: _closed_loops(pages[5], tabs[5], stop))
@@ -636,7 +615,7 @@ def run_browser(
                     reniced[0] += renice_browsers()
 
             threading.Thread(target=renice_now_and_then, daemon=True).start()
-            while not get(tabs[5], "state.job.running"):  # the first closed loop has started
+            while not tabs[5].state.job.running:  # the first closed loop has started
                 time.sleep(0.01)
             _log(f"closed loop running; five tabs editing ({renice_browsers()} threads reniced)")
             cpu0 = cpu_snapshot()
@@ -688,8 +667,6 @@ def main(
     ab_period_s: float = 0.0,
     ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
     interleave: bool = False,
-    tab_processes: bool = False,
-    background_nice: int | None = None,
     closed_loops: bool = True,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
@@ -714,12 +691,10 @@ def main(
             ab_period_s,
             ab_what,
             interleave,
-            tab_processes,
-            background_nice,
             closed_loops,
         )
     else:
-        r = run_browser(reps, rounds, vp, face_ratio, answers_first, tab_processes)
+        r = run_browser(reps, rounds, vp, face_ratio, answers_first)
     single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
     cpu_single, cpu_load, load_s = r.cpu_single, r.cpu_load, r.load_s
     single_med = {e: median(single[e]) for e in EDITS}
@@ -765,8 +740,6 @@ def main(
             "viewport": vp if mode == "browser" else None,
             "think_s": think_s if mode == "wire" else None,
             "closed_loop_processes": closed_loop_processes,
-            "tab_processes": tab_processes,
-            "background_nice": background_nice or 0,
             "closed_loops_during_load": closed_loops,
             "gc_freeze": gc_freeze,
             "answers_first": answers_first,

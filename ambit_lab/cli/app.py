@@ -5,11 +5,9 @@ from __future__ import annotations
 import importlib.util
 import ipaddress
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Annotated, Literal, NamedTuple
+from typing import Annotated, Literal
 
 import typer
 
@@ -51,17 +49,13 @@ def app_cmd(
         str, typer.Option("--host", help="Interface to bind (no authentication: keep it local).")
     ] = "127.0.0.1",
     port: Annotated[int, typer.Option("--port", help="TCP port.")] = 8080,
-    tab_processes: Annotated[
-        bool,
-        typer.Option(
-            "--tab-processes/--one-process",
-            help="Each browser tab in a process of its own behind one port (default), or every "
-            "tab a thread of this process.",
-        ),
-    ] = True,
 ) -> None:
     """Open the workbench: pick a task, browse the strategy fan, draw constraints, watch the
     execution. Binds to 127.0.0.1 unless --host says otherwise."""
+    import viser
+
+    from ambit_lab.model import load_robot
+
     if data is None:
         data = DEFAULT_DATA if robot == "r1" and DEFAULT_DATA.exists() else None
     elif not (data / "manifest.json").exists():
@@ -71,57 +65,19 @@ def app_cmd(
             f"[yellow]warning:[/yellow] binding to {host}: the workbench has no authentication; "
             "anyone who can reach this address can use it"
         )
-    shown = "localhost" if host in ("127.0.0.1", "localhost") else host
-    stop = (_serve_tab_processes if tab_processes else _serve_one_process)(robot, data, host, port)
-    console.print(
-        f"workbench: http://{shown}:{stop.port}  (robot {robot}, data {data or 'none'}, "
-        f"{'a process per tab' if tab_processes else 'one process'}); Ctrl-C stops it"
-    )
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        stop.close()
-
-
-class _Served(NamedTuple):
-    """What serves the workbench: its ``port`` and how to ``close`` it."""
-
-    port: int
-    close: Callable[[], None]
-
-
-def _serve_one_process(robot: str, data: Path | None, host: str, port: int) -> _Served:
-    import viser
-
-    from ambit_lab.model import load_robot
-
     rob = load_robot(robot)
     workbench = load_workbench_module()
     server = viser.ViserServer(host=host, port=port, verbose=False)
     try:
-        wb = workbench.setup(server, rob, data)
+        workbench.setup(server, rob, data)
     except (ValueError, OSError) as err:
         server.stop()
         fail(err)
+    shown = "localhost" if host in ("127.0.0.1", "localhost") else host
+    console.print(
+        f"workbench: http://{shown}:{server.get_port()}  (robot {robot}, data {data or 'none'}); "
+        "Ctrl-C stops it"
+    )
+    from ambit_lab.viz.viser_robot import serve_until_interrupted
 
-    def close() -> None:
-        wb.close()
-        server.stop()
-
-    return _Served(server.get_port(), close)
-
-
-def _serve_tab_processes(robot: str, data: Path | None, host: str, port: int) -> _Served:
-    from ambit_lab.viz.workbench import WorkbenchCfg
-    from ambit_lab.viz.workbench.front import FrontDoor
-    from ambit_lab.viz.workbench.tab_processes import TabProcesses
-
-    err_console.print("starting the first tab's process (10-20 s) ...")
-    try:
-        door = FrontDoor(TabProcesses(robot, data, WorkbenchCfg()), host=host, port=port)
-    except (RuntimeError, OSError) as err:
-        fail(err)
-    return _Served(door.port, door.close)
+    serve_until_interrupted(server)

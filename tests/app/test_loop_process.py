@@ -37,7 +37,13 @@ def test_worker_is_niced_and_answers_as_in_thread() -> None:
 def test_worker_at_server_priority_when_nice_is_zero() -> None:
     loops = LoopProcesses("r1", nice=0)
     try:
+        loops.ready()  # spawned, left idle: the next closed loop takes it
         with loops.worker() as w:
             assert os.getpriority(os.PRIO_PROCESS, _pid(w)) == os.getpriority(os.PRIO_PROCESS, 0)
+            first = _pid(w)
+        loops.ready()  # an idle worker is there: none is spawned
+        with loops.worker() as w:
+            assert _pid(w) == first
+        assert "workers=1," in repr(loops)
     finally:
         loops.close()

@@ -63,10 +63,6 @@ class WorkbenchCfg:
             (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
             40-230 ms of the GIL at random moments under load; a closed tab's are collected
             1 s after it closes (one full collection, 0.6-0.8 s, then).
-        background_nice: each tab's background threads (scene painter, plots, jobs) run this
-            much nicer than its answers (``os.nice`` on each thread; 0: the same). For a
-            process that holds one tab (:mod:`~ambit_lab.viz.workbench.tab_processes`): the
-            kernel then gives another tab's answer a core before this tab's scene work.
     """
 
     face_ratio: float = LOD_SCENE
@@ -83,7 +79,6 @@ class WorkbenchCfg:
     switch_interval_s: float | None = None
     answers_first: bool = True
     gc_freeze: bool = True
-    background_nice: int = 0
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]

@@ -96,9 +96,7 @@ class TabScene:
         self.robot_model = robot
         self.cfg = cfg
         self.on_box_moved = on_box_moved
-        self.painter = ScenePainter(
-            api, cfg.scene_delay_s, gate, cfg.background_nice
-        )  # answers first
+        self.painter = ScenePainter(api, cfg.scene_delay_s, gate)  # gate: answers first
         scene = api.scene
         scene.configure_default_lights(cast_shadow=cfg.shadows)
         # 1.6 m around the feet, no shadow plane: a 3 m grid cost ~17 ms a frame in software WebGL

@@ -97,7 +97,7 @@ class Tab:
         )
         self.scene.fan_view.on_pick(self.answering(self.select))  # a click on a curve selects
         self.gui = TabGui(api, self, labels)
-        self.jobs = KeyedWorker("tab-jobs", gate=gate, nice=self.cfg.background_nice)
+        self.jobs = KeyedWorker("tab-jobs", gate=gate)
         self.heavy = HeavyJobs(self.jobs, self.state.job, self.lock, self.gui.job.show)
         self.closed_loop = ClosedLoopPanel(self)
         self.sampling = SamplePlanner(rob, lambda ckpt: data.sampler(ckpt))
@@ -105,9 +105,7 @@ class Tab:
         self.author = AuthorPanel(self)  # Author task: waypoint gizmos, times, save / open
         self.shifts = ShiftPanel(self)  # shift presets in the Constraints folder
         # -- the strategy-coordinate panel, the hardware-log viewer, the plots' time cursor
-        self.plot_jobs = KeyedWorker(  # after the scene
-            "tab-plots", delay_s=0.15, gate=gate, nice=self.cfg.background_nice
-        )
+        self.plot_jobs = KeyedWorker("tab-plots", delay_s=0.15, gate=gate)  # after the scene
         waist = tuple(rob.index.joint_names[i] for i in rob.index.groups["waist"])
         self.coords = CoordsPanel(api, waist, self.select, self.plot_jobs.submit, gate)
         self.hwlog = HardwareLogPanel(self)

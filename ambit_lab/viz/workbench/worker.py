@@ -18,9 +18,7 @@ scene work ``delay_s`` later in one atomic batch.
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import os
 import threading
 from collections import OrderedDict
 from collections.abc import Callable
@@ -39,22 +37,14 @@ class KeyedWorker:
             arrives meanwhile joins it).
         gate: called before each piece of work (e.g. :meth:`~ambit_lab.viz.workbench.
             foreground.Foreground.wait`: other tabs' answers first); None: no gate.
-        nice: the thread's niceness above its process's (``os.nice`` on the thread: on Linux
-            a thread's own; 0: the same). Only where the process holds one tab: a niced
-            thread holding the interpreter lock would hold back the tabs that wait for it.
     """
 
     def __init__(
-        self,
-        name: str,
-        delay_s: float = 0.0,
-        gate: Callable[[], object] | None = None,
-        nice: int = 0,
+        self, name: str, delay_s: float = 0.0, gate: Callable[[], object] | None = None
     ) -> None:
         self.name = name
         self.delay_s = delay_s
         self.gate = gate
-        self.nice = nice
         self._pending: OrderedDict[str, Callable[[], None]] = OrderedDict()
         self._urgent = False  # a pending submission asked not to wait for the delay
         self._cv = threading.Condition()
@@ -106,9 +96,6 @@ class KeyedWorker:
                 log.exception("%s: work failed", self.name)
 
     def _loop(self) -> None:
-        if self.nice:
-            with contextlib.suppress(OSError):  # (a platform where it is the process's: skip)
-                os.nice(self.nice)
         while True:
             with self._cv:
                 self._cv.wait_for(lambda: bool(self._pending) or self._closed)
@@ -143,10 +130,9 @@ class ScenePainter(KeyedWorker):
         api: viser.ViserServer | viser.ClientHandle,
         delay_s: float = 0.06,
         gate: Callable[[], object] | None = None,
-        nice: int = 0,
     ) -> None:
         self.api = api
-        super().__init__("scene-painter", delay_s, gate, nice)
+        super().__init__("scene-painter", delay_s, gate)
 
     def run_batch(self, batch: list[Callable[[], None]], gated: bool = True) -> None:
         if gated and self.gate is not None:
