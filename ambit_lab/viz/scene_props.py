@@ -6,6 +6,11 @@ writes a colour and an opacity for each of about 80 curves per edit: the setters
 11 ms of typing work and 19 ms in all per edit, under the server's GIL, on every tab.
 :func:`set_props` writes the changed values and sends them as one ``SceneNodeUpdateMessage``
 (the message the setter sends, with several keys) for about a tenth of that.
+
+:func:`set_pose` does the same for a node's pose: viser's ``position`` and ``wxyz`` setters each
+cast the value and compare it with ``np.allclose`` (about 0.1 ms a call, two calls a body); a
+robot's 25 bodies and a ghost's took 6.3 and 4.7 ms of the GIL per pose (every playback frame,
+every closed loop's end). The caller has already decided what moved.
 """
 
 from __future__ import annotations
@@ -57,4 +62,41 @@ def set_props(handle: viser.SceneNodeHandle, **props: Any) -> bool:
     return bool(changed)
 
 
-__all__ = ["set_props"]
+def set_pose(
+    handle: viser.SceneNodeHandle,
+    position: np.ndarray | None = None,
+    wxyz: np.ndarray | None = None,
+) -> None:
+    """Move a scene node to ``position`` (3,) [m] and ``wxyz`` (4,) (a unit quaternion; None:
+    leave it), sending viser's own position and orientation messages without its setters'
+    per-call cast and closeness check (send only what moved). Falls back to the setters on a
+    viser without the internals (see :func:`set_props`).
+
+    Raises:
+        RuntimeError: the node was removed.
+        ValueError: a value of the wrong length.
+    """
+    impl = getattr(handle, "_impl", None)
+    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
+    if impl is None or queue is None:  # pragma: no cover - another viser
+        if position is not None:
+            handle.position = position
+        if wxyz is not None:
+            handle.wxyz = wxyz
+        return
+    if impl.removed:
+        raise RuntimeError(f"set_pose: {impl.name!r} was removed from the scene")
+    for value, n, current, message in (
+        (position, 3, impl.position, _messages.SetPositionMessage),
+        (wxyz, 4, impl.wxyz, _messages.SetOrientationMessage),
+    ):
+        if value is None:
+            continue
+        v = tuple(float(x) for x in value)
+        if len(v) != n:
+            raise ValueError(f"set_pose: {impl.name!r} takes {n} values here, got {len(v)}")
+        current[:] = v
+        queue(message(impl.name, v))
+
+
+__all__ = ["set_pose", "set_props"]

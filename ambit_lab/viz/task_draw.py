@@ -12,6 +12,7 @@ from ambit_lab.tasks import Task
 from ambit_lab.viz.lines import AxesLines, polyline_segments, simplify_polyline
 from ambit_lab.viz.mesh_lod import LOD_GHOST, lod_meshes
 from ambit_lab.viz.meshes import BodyMesh
+from ambit_lab.viz.scene_props import set_props
 
 HAND_RGB = ((30, 100, 230), (220, 40, 40))  # left, right
 GHOST_RGB = (120, 160, 230)
@@ -126,11 +127,15 @@ class GhostRobots:
                         )
                     )
                 self._n = n
-            else:
+            else:  # one update per body (viser's setters: three, each type-checked)
+                rgb8 = np.ascontiguousarray(rgb, dtype=np.uint8)
                 for b, node in enumerate(self.nodes):
-                    node.batched_positions = pos[b]
-                    node.batched_wxyzs = quat[b]
-                    node.batched_colors = rgb
+                    set_props(
+                        node,
+                        batched_positions=np.ascontiguousarray(pos[b], dtype=np.float32),
+                        batched_wxyzs=np.ascontiguousarray(quat[b], dtype=np.float32),
+                        batched_colors=rgb8,
+                    )
                     if self._hidden:
                         node.visible = True
             self._hidden = False

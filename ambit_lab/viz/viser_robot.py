@@ -17,6 +17,7 @@ import viser
 from ambit_lab.viz.lines import AxesLines
 from ambit_lab.viz.mesh_lod import lod_meshes
 from ambit_lab.viz.meshes import BodyMesh
+from ambit_lab.viz.scene_props import set_pose
 
 _POSE_TOL = 1e-9  # [m] and [quaternion units]: a body that moved less is not re-sent
 
@@ -135,12 +136,10 @@ class ViserRobot:
             | np.any(np.abs(xquat - self._xquat_sent) > _POSE_TOL, axis=1)
         )
         with self.server.atomic():
-            for b in moved:
-                self.body_nodes[b].position = xpos[b]
-                self.body_nodes[b].wxyz = xquat[b]
+            for b in moved:  # (one message each for position and orientation, no re-checks)
+                set_pose(self.body_nodes[b], xpos[b], xquat[b])
             for node, s in zip(self.frame_nodes, self.site_ids, strict=False):
-                node.position = data.site_xpos[s]
-                node.wxyz = self._site_wxyz(data, int(s))
+                set_pose(node, data.site_xpos[s], self._site_wxyz(data, int(s)))
             self._draw_frame_lines(data)
         self._xpos_sent[moved] = xpos[moved]
         self._xquat_sent[moved] = xquat[moved]

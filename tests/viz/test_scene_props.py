@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import viser
 
-from ambit_lab.viz.scene_props import set_props
+from ambit_lab.viz.scene_props import set_pose, set_props
 from ambit_lab.viz.wire_client import WireClient
 
 
@@ -68,3 +68,49 @@ def test_unknown_or_removed_node_is_refused(server: viser.ViserServer) -> None:
     box.remove()
     with pytest.raises(RuntimeError, match="'/b' was removed"):
         set_props(box, opacity=0.5)
+
+
+class _PoseLog(WireClient):
+    """A tab that also keeps the position and orientation messages it receives."""
+
+    def __init__(self, port: int) -> None:
+        self.poses: list[dict[str, Any]] = []
+        super().__init__(port)
+
+    def _apply(self, messages: list[dict[str, Any]]) -> None:
+        kinds = ("SetPositionMessage", "SetOrientationMessage")
+        self.poses += [m for m in messages if m.get("type") in kinds]
+        super()._apply(messages)
+
+
+def test_set_pose_sends_visers_own_pose_messages(server: viser.ViserServer) -> None:
+    frame = server.scene.add_frame("/f", show_axes=False)
+    md = server.gui.add_markdown("ready")
+    client = _PoseLog(server.get_port())
+    try:
+        client.wait_for_text("ready", 30.0)
+        q = np.array([np.cos(0.3), 0.0, 0.0, np.sin(0.3)])
+        set_pose(frame, np.array([0.1, -0.2, 0.7]), q)
+        md.content = "one"  # (viser keeps only the last message of a kind per node in a window)
+        client.wait_for_text("one", 30.0)
+        set_pose(frame, position=np.array([0.3, 0.0, 0.7]))  # position only
+        md.content = "two"
+        client.wait_for_text("two", 30.0)
+        got = [
+            (m["type"], m.get("position", m.get("wxyz"))) for m in client.poses if m["name"] == "/f"
+        ]
+        assert sorted(got[:2]) == [
+            ("SetOrientationMessage", pytest.approx(list(q))),
+            ("SetPositionMessage", pytest.approx([0.1, -0.2, 0.7])),
+        ]
+        assert got[2:] == [("SetPositionMessage", pytest.approx([0.3, 0.0, 0.7]))]
+        assert frame.position == pytest.approx([0.3, 0.0, 0.7])  # the handle keeps the values
+        assert frame.wxyz == pytest.approx(q)
+        frame.position = (0.3, 0.0, 0.7)  # viser's setter sees them: unchanged, nothing sent
+        with pytest.raises(ValueError, match="takes 4 values here, got 3"):
+            set_pose(frame, wxyz=np.zeros(3))
+        frame.remove()
+        with pytest.raises(RuntimeError, match="'/f' was removed"):
+            set_pose(frame, position=np.zeros(3))
+    finally:
+        client.close()
