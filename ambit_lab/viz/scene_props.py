@@ -96,7 +96,7 @@ def set_pose(
         if len(v) != n:
             raise ValueError(f"set_pose: {impl.name!r} takes {n} values here, got {len(v)}")
         current[:] = v
-        queue(message(impl.name, v))
+        queue(message(impl.name, v))  # type: ignore[arg-type]  # (its length checked above)
 
 
 __all__ = ["set_pose", "set_props"]
