@@ -15,11 +15,30 @@ every closed loop's end). The caller has already decided what moved.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import viser
 from viser import _messages
+
+
+def _internals(
+    handle: viser.SceneNodeHandle, caller: str, *messages: str
+) -> tuple[Any, Callable[[Any], None]] | None:
+    """The node's internals (viser 1.1: the handle's ``_impl`` and its API's message queue), or
+    None on a viser without them or without the ``messages`` named (use the setters then).
+
+    Raises:
+        RuntimeError: the node was removed (named for ``caller``).
+    """
+    impl = getattr(handle, "_impl", None)
+    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
+    if impl is None or queue is None or not all(hasattr(_messages, m) for m in messages):
+        return None
+    if impl.removed:
+        raise RuntimeError(f"{caller}: {impl.name!r} was removed from the scene")
+    return impl, queue
 
 
 def set_props(handle: viser.SceneNodeHandle, **props: Any) -> bool:
@@ -35,14 +54,12 @@ def set_props(handle: viser.SceneNodeHandle, **props: Any) -> bool:
         RuntimeError: the node was removed.
         AttributeError: a name that is not a property of this node.
     """
-    impl = getattr(handle, "_impl", None)
-    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
-    if impl is None or queue is None or not hasattr(_messages, "SceneNodeUpdateMessage"):
+    found = _internals(handle, "set_props", "SceneNodeUpdateMessage")
+    if found is None:
         for name, value in props.items():  # pragma: no cover - another viser
             setattr(handle, name, value)
         return bool(props)
-    if impl.removed:
-        raise RuntimeError(f"set_props: {impl.name!r} was removed from the scene")
+    impl, queue = found
     changed: dict[str, Any] = {}
     for name, value in props.items():
         if not hasattr(impl.props, name):
@@ -76,16 +93,14 @@ def set_pose(
         RuntimeError: the node was removed.
         ValueError: a value of the wrong length.
     """
-    impl = getattr(handle, "_impl", None)
-    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
-    if impl is None or queue is None:  # pragma: no cover - another viser
+    found = _internals(handle, "set_pose", "SetPositionMessage", "SetOrientationMessage")
+    if found is None:  # pragma: no cover - another viser
         if position is not None:
             handle.position = position
         if wxyz is not None:
             handle.wxyz = wxyz
         return
-    if impl.removed:
-        raise RuntimeError(f"set_pose: {impl.name!r} was removed from the scene")
+    impl, queue = found
     for value, n, current, message in (
         (position, 3, impl.position, _messages.SetPositionMessage),
         (wxyz, 4, impl.wxyz, _messages.SetOrientationMessage),

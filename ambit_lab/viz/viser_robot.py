@@ -139,7 +139,8 @@ class ViserRobot:
             for b in moved:  # (one message each for position and orientation, no re-checks)
                 set_pose(self.body_nodes[b], xpos[b], xquat[b])
             for node, s in zip(self.frame_nodes, self.site_ids, strict=False):
-                set_pose(node, data.site_xpos[s], self._site_wxyz(data, int(s)))
+                node.position = data.site_xpos[s]  # (the setters skip a frame that stayed)
+                node.wxyz = self._site_wxyz(data, int(s))
             self._draw_frame_lines(data)
         self._xpos_sent[moved] = xpos[moved]
         self._xquat_sent[moved] = xquat[moved]

@@ -214,13 +214,8 @@ class LoopProcesses:
             pass
 
     def warm(self) -> None:
-        """Spawn one worker ahead of the first closed loop (in the background)."""
-
-        def start() -> None:
-            with self.worker():
-                pass
-
-        threading.Thread(target=start, daemon=True, name="ambit-closed-loop-warm").start()
+        """Spawn one worker ahead of the first closed loop (:meth:`ready` in the background)."""
+        threading.Thread(target=self.ready, daemon=True, name="ambit-closed-loop-warm").start()
 
     def close(self) -> None:
         """Stop every worker."""
