@@ -21,14 +21,17 @@ scene updates), by the closed-loop worker, by the users (wire) or the browsers' 
 (browser: ``gpu-process`` is software WebGL) and by the rest of the machine.
 
 Reported: per editing tab the median of each edit, its ratio to the single-tab median, and the
-share of edits answered within twice the single-tab median (the issue's bar: every edit). Then
+share of edits answered within twice the single-tab median (the issue's bar: every edit), and
+the same bar applied to the single tab's own edits (``single_tab_edits_within_2x_median``: what
+the machine alone allows, with no other tab running). Then
 the leak check: each tab's surviving count (its state and the text its user sees) is the
 library's count for its own constraints, the tabs' states differ where their edits do (own
 episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
-[--loop-nice N] [--no-answers-first] [--ab-period-s S [--ab-what answers_first|heartbeat]]
+[--loop-nice N] [--no-answers-first] [--no-loops-yield]
+[--ab-period-s S [--ab-what answers_first|loops_yield|heartbeat]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -40,6 +43,8 @@ overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the
 background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
 turns the gate on and off every S seconds of the load phase and reports both arms
 (``answers_first_ab``; the bar's counts are then those of both arms together); with
+``--ab-what loops_yield``, the closed-loop workers' pauses while a tab answers
+(``WorkbenchCfg.loops_yield``; ``--no-loops-yield`` turns them off); with
 ``--ab-what heartbeat``, a 1 ms heartbeat thread in the server instead (``heartbeat_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
@@ -63,6 +68,7 @@ import numpy as np
 import tyro
 import wire_users
 from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
+from scipy.stats import fisher_exact
 
 from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import default_keep_out_box
@@ -356,9 +362,10 @@ def run_wire(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
+    ab_what: Literal["answers_first", "heartbeat", "loops_yield", "loop_idle"] = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
+    loops_yield: bool = True,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores.
@@ -375,6 +382,7 @@ def run_wire(
         "gc_freeze": gc_freeze,
         "loop_nice": loop_nice,
         "answers_first": answers_first,
+        "loops_yield": loops_yield,
     }
     blocks, per_block = (rounds, 1) if interleave else (1, rounds)
     with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
@@ -547,7 +555,22 @@ class Alternation:
 
 
 def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
-    """The A/B of ``what``: the answers-first gate, or a heartbeat thread (off by default)."""
+    """The A/B of ``what``: the answers-first gate, the closed-loop workers' pauses for the
+    answers (the shared gate), or a heartbeat thread (off by default)."""
+    if what == "loops_yield":
+        shared = wb.foreground.shared
+        if shared is None:
+            raise SystemExit("--ab-what loops_yield needs the workers' gate: drop --no-loops-yield")
+        return Alternation(lambda on: setattr(shared, "enabled", on), period_s)
+    if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
+        pids = [w.proc.pid for w in wb.loops._all]
+
+        def policy(on: bool) -> None:
+            for pid in pids:
+                pol = os.SCHED_IDLE if on else os.SCHED_OTHER
+                os.sched_setscheduler(pid, pol, os.sched_param(0))
+
+        return Alternation(policy, period_s, default_on=False)
     if what == "heartbeat":
         beat = Heartbeat()
         return Alternation(lambda on: setattr(beat, "on", on), period_s, default_on=False)
@@ -665,9 +688,10 @@ def main(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat"] = "answers_first",
+    ab_what: Literal["answers_first", "heartbeat", "loops_yield", "loop_idle"] = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
+    loops_yield: bool = True,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
     the medians, ratios and the leak check (``--write``: also to ``out``, default
@@ -692,6 +716,7 @@ def main(
             ab_what,
             interleave,
             closed_loops,
+            loops_yield,
         )
     else:
         r = run_browser(reps, rounds, vp, face_ratio, answers_first)
@@ -711,8 +736,23 @@ def main(
             all_ratios += ratios
         per_tab.append(row)
     within = sum(r <= 2.0 for r in all_ratios)
+    alone = [x / single_med[e] for e in EDITS for x in single[e]]  # the bar, on the tab alone
     res_out: dict[str, Any] = {
         "single_tab_ms_median": single_med,
+        "single_tab_edits": len(alone),
+        "single_tab_edits_within_2x_median": sum(r <= 2.0 for r in alone),
+        "single_tab_worst_ratio": max(alone),
+        # is the load's tail heavier than the tab's alone? (one-sided Fisher's exact test on the
+        # edits over 2x: a small p says the load adds misses the machine alone does not make)
+        "misses_load_vs_alone_fisher_p": float(
+            fisher_exact(
+                [
+                    [len(all_ratios) - within, within],
+                    [sum(r > 2.0 for r in alone), sum(r <= 2.0 for r in alone)],
+                ],
+                alternative="greater",
+            ).pvalue
+        ),
         "cores_used_single_tab": cpu_single,
         "per_tab": per_tab,
         "edits_under_load": len(all_ratios),
@@ -743,6 +783,7 @@ def main(
             "closed_loops_during_load": closed_loops,
             "gc_freeze": gc_freeze,
             "answers_first": answers_first,
+            "loops_yield": loops_yield,
             "loop_nice": WORKER_NICE if loop_nice is None else loop_nice,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),
