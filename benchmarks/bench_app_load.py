@@ -30,8 +30,8 @@ episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
-[--loop-nice N] [--no-answers-first] [--no-loops-yield]
-[--ab-period-s S [--ab-what answers_first|loops_yield|heartbeat]]
+[--loop-nice N] [--no-answers-first]
+[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -43,8 +43,8 @@ overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the
 background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
 turns the gate on and off every S seconds of the load phase and reports both arms
 (``answers_first_ab``; the bar's counts are then those of both arms together); with
-``--ab-what loops_yield``, the closed-loop workers' pauses while a tab answers
-(``WorkbenchCfg.loops_yield``; ``--no-loops-yield`` turns them off); with
+``--ab-what loop_idle``, the closed-loop workers' main threads under ``SCHED_IDLE`` against
+their niceness (``loop_idle_ab``); with
 ``--ab-what heartbeat``, a 1 ms heartbeat thread in the server instead (``heartbeat_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
@@ -362,10 +362,9 @@ def run_wire(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat", "loops_yield", "loop_idle"] = "answers_first",
+    ab_what: Literal["answers_first", "heartbeat", "loop_idle"] = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
-    loops_yield: bool = True,
 ) -> Run:
     """The load check with six wire users (:mod:`wire_users`, one process each): the server's
     answers as six users' tabs receive them, without six renderers on this machine's cores.
@@ -382,7 +381,6 @@ def run_wire(
         "gc_freeze": gc_freeze,
         "loop_nice": loop_nice,
         "answers_first": answers_first,
-        "loops_yield": loops_yield,
     }
     blocks, per_block = (rounds, 1) if interleave else (1, rounds)
     with serve_workbench(**cfg, closed_loop_processes=loop_processes) as wb:
@@ -555,13 +553,8 @@ class Alternation:
 
 
 def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
-    """The A/B of ``what``: the answers-first gate, the closed-loop workers' pauses for the
-    answers (the shared gate), or a heartbeat thread (off by default)."""
-    if what == "loops_yield":
-        shared = wb.foreground.shared
-        if shared is None:
-            raise SystemExit("--ab-what loops_yield needs the workers' gate: drop --no-loops-yield")
-        return Alternation(lambda on: setattr(shared, "enabled", on), period_s)
+    """The A/B of ``what``: the answers-first gate, the closed-loop workers under
+    ``SCHED_IDLE`` (off by default), or a heartbeat thread (off by default)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         pids = [w.proc.pid for w in wb.loops._all]
 
@@ -688,10 +681,9 @@ def main(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat", "loops_yield", "loop_idle"] = "answers_first",
+    ab_what: Literal["answers_first", "heartbeat", "loop_idle"] = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
-    loops_yield: bool = True,
 ) -> None:
     """Single-tab edit times, then five tabs editing while a sixth runs closed loops; print
     the medians, ratios and the leak check (``--write``: also to ``out``, default
@@ -716,7 +708,6 @@ def main(
             ab_what,
             interleave,
             closed_loops,
-            loops_yield,
         )
     else:
         r = run_browser(reps, rounds, vp, face_ratio, answers_first)
@@ -783,7 +774,6 @@ def main(
             "closed_loops_during_load": closed_loops,
             "gc_freeze": gc_freeze,
             "answers_first": answers_first,
-            "loops_yield": loops_yield,
             "loop_nice": WORKER_NICE if loop_nice is None else loop_nice,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),

@@ -1,18 +1,13 @@
-"""The workbench's closed-loop worker process: it runs below the server's priority, answers
-as the calling thread would, and pauses while the server answers a tab."""
+"""The workbench's closed-loop worker process: it runs below the server's priority and answers
+as the calling thread would."""
 
 from __future__ import annotations
 
 import os
-import threading
-import time
 
-import numpy as np
 import pytest
 
 from ambit_lab.model import load_robot
-from ambit_lab.planner.methods import MethodCfg
-from ambit_lab.viz.workbench.foreground import Foreground, SharedGate
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE, InThread, LoopProcesses, LoopWorker
 from tests.planner.conftest import reach_task
 
@@ -52,36 +47,3 @@ def test_worker_at_server_priority_when_nice_is_zero() -> None:
         assert "workers=1," in repr(loops)
     finally:
         loops.close()
-
-
-@pytest.mark.slow
-def test_worker_pauses_while_a_tab_answers_and_runs_the_same_loop() -> None:
-    """A worker given the server's shared gate makes no control step while an answer runs
-    (nor in its grace), then runs on to the same closed loop as without the pause."""
-    task = reach_task(dx_m=0.08, dz_m=0.0)
-    shared = SharedGate(max_wait_s=5.0)
-    gate = Foreground(grace_s=0.05, shared=shared)
-    loops = LoopProcesses("r1", gate=shared)
-    cfg = MethodCfg(method="b1")
-    try:
-        with loops.worker() as w:
-            t_sat = w.t_sat_s(task)
-            free, _ = w.run(task, cfg, t_sat)
-            steps: list[tuple[float, int]] = []
-            released: list[float] = []
-
-            def answer() -> None:
-                with gate.answering():
-                    time.sleep(0.5)
-                released.append(time.monotonic())
-
-            answering = threading.Thread(target=answer)
-            answering.start()
-            while not shared.busy():
-                time.sleep(0.001)
-            held, _ = w.run(task, cfg, t_sat, lambda d, n: steps.append((time.monotonic(), d)))
-            answering.join()
-    finally:
-        loops.close()
-    assert steps and steps[0][0] >= released[0] + 0.04  # no step before the answer and grace
-    assert np.array_equal(held.q, free.q)

@@ -1,18 +1,16 @@
 """The answers-first gate: background work waits while any tab answers and for the grace
 after, never longer than its bound; the tabs' workers pass it (a painter before its atomic
-batch, not inside it); other processes see it through its shared face."""
+batch, not inside it)."""
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import threading
 import time
-from typing import Any
 
 import pytest
 import viser
 
-from ambit_lab.viz.workbench.foreground import Foreground, SharedGate
+from ambit_lab.viz.workbench.foreground import Foreground
 from ambit_lab.viz.workbench.worker import KeyedWorker, ScenePainter
 
 
@@ -124,43 +122,3 @@ def test_a_painter_passes_the_gate_before_its_atomic_batch(server: viser.ViserSe
     assert p.wait_idle(5.0)
     assert calls[0] == "gate" and sorted(calls[1:]) == ["a", "b", "c"]
     p.close()
-
-
-def _wait_in_child(gate: SharedGate, started: Any, out: Any) -> None:
-    """A spawned process's checkpoint: how long the gate held it [s]."""
-    started.set()
-    out.put(gate.wait())
-
-
-def test_shared_gate_holds_another_process_for_the_answer_and_its_grace() -> None:
-    """A process outside the server (a closed-loop worker) waits at the shared gate while an
-    answer runs and for its grace; disabled, or with no answer, it passes at once."""
-    ctx = mp.get_context("spawn")
-    shared = SharedGate(max_wait_s=5.0)
-    gate = Foreground(grace_s=0.1, shared=shared)
-    assert shared.wait() == 0.0 and not shared.busy()
-    started, out = ctx.Event(), ctx.Queue()
-    child = ctx.Process(target=_wait_in_child, args=(shared, started, out))
-    with gate.answering():
-        assert shared.busy()
-        child.start()
-        assert started.wait(60.0)
-        time.sleep(0.3)
-    waited = out.get(timeout=10.0)
-    child.join(10.0)
-    assert 0.3 <= waited < 2.0  # the answer's rest and its 0.1 s grace
-    assert not shared.busy()
-    shared.enabled = False
-    with gate.answering():
-        assert shared.busy() and shared.wait() == 0.0
-
-
-def test_shared_gate_wait_is_bounded() -> None:
-    shared = SharedGate(max_wait_s=0.1)
-    gate = Foreground(shared=shared)
-    with gate.answering():
-        t0 = time.monotonic()
-        shared.wait()
-        assert 0.09 <= time.monotonic() - t0 < 0.5
-    with pytest.raises(ValueError, match="durations >= 0"):
-        SharedGate(max_wait_s=-1.0)

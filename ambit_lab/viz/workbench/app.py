@@ -16,7 +16,7 @@ import viser
 
 from ambit_lab.model import Robot
 from ambit_lab.viz.workbench.config import WorkbenchCfg
-from ambit_lab.viz.workbench.foreground import Foreground, SharedGate
+from ambit_lab.viz.workbench.foreground import Foreground
 from ambit_lab.viz.workbench.loop_process import LoopProcesses
 from ambit_lab.viz.workbench.tab import Tab
 from ambit_lab.viz.workbench_data import WorkbenchData
@@ -75,10 +75,10 @@ def setup(
     cfg = cfg or WorkbenchCfg()
     if cfg.switch_interval_s is not None:
         sys.setswitchinterval(cfg.switch_interval_s)
-    shared = SharedGate() if cfg.closed_loop_processes and cfg.loops_yield else None
-    loops = LoopProcesses(robot.name, cfg.loop_nice, shared) if cfg.closed_loop_processes else None
-    foreground = Foreground(enabled=cfg.answers_first, shared=shared)
-    wb = Workbench(server, WorkbenchData(robot, data), cfg, loops, foreground)
+    loops = LoopProcesses(robot.name, cfg.loop_nice) if cfg.closed_loop_processes else None
+    wb = Workbench(
+        server, WorkbenchData(robot, data), cfg, loops, Foreground(enabled=cfg.answers_first)
+    )
     server.gui.configure_theme(control_width="large")
 
     @server.on_client_connect

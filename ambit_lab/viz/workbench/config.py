@@ -58,10 +58,6 @@ class WorkbenchCfg:
         answers_first: while any tab answers its user (a GUI callback), the background work
             of every tab (scene painters, figures, the tail of a closed loop) waits
             (:mod:`~ambit_lab.viz.workbench.foreground`); False: it competes for the GIL.
-        loops_yield: the closed-loop workers pause after each control step while any tab
-            answers, and for the answer's grace
-            (:class:`~ambit_lab.viz.workbench.foreground.SharedGate`): on a machine with few
-            cores a busy worker slows the answers whatever its priority.
         gc_freeze: the objects alive once the data is loaded, and once each tab is made, are
             moved to the collector's permanent generation
             (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
@@ -82,7 +78,6 @@ class WorkbenchCfg:
     loop_nice: int = WORKER_NICE
     switch_interval_s: float | None = None
     answers_first: bool = True
-    loops_yield: bool = True
     gc_freeze: bool = True
 
 

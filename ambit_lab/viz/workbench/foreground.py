@@ -18,18 +18,10 @@ is delayed, never starved). A tab's own answers do not hold back its own work: t
 what the answer started (a "Sample" click's draw), and its user waits for it too. A wait must
 never be made while holding a tab's lock or inside a client's ``atomic()`` block: the answer
 may need either.
-
-The closed loops run in worker processes (:mod:`~ambit_lab.viz.workbench.loop_process`),
-outside the interpreter lock, but on a machine with few cores they still slow the answers: the
-load check counted every edit within 2x with the sixth tab idle, and 3-16 of 240 over it with
-its closed loops running at nice 10 (a priority does not free the other core). So the gate
-also has a face in shared memory (:class:`SharedGate`): the workers read it after each control
-step and pause while an answer runs and for its grace.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -38,7 +30,6 @@ from dataclasses import dataclass
 
 GRACE_S = 0.015  # background work waits this long after the last answer ended [s]
 MAX_WAIT_S = 0.25  # and never longer than this at one checkpoint [s]
-POLL_S = 0.001  # a worker looks at the shared gate this often while it waits [s]
 
 
 _ANYONE = -1  # the owner of answers made without one
@@ -60,67 +51,6 @@ class ForegroundStats:
     longest_wait_s: float = 0.0
 
 
-def _check_durations(grace_s: float, max_wait_s: float) -> None:
-    if grace_s < 0 or max_wait_s < 0:
-        raise ValueError(
-            f"grace_s and max_wait_s are durations >= 0 [s], got {grace_s} and {max_wait_s}"
-        )
-
-
-class SharedGate:
-    """The gate as other processes see it: three doubles in shared memory (answers running,
-    when the last one's grace ends [s, ``time.monotonic``, the same clock in every process],
-    and whether waits wait), written by the server's :class:`Foreground` and read by a worker
-    at its checkpoints (:meth:`wait`). Pass it to a process when it is made (spawn); a worker
-    never writes it.
-
-    Args:
-        enabled: False: :meth:`wait` returns at once (a switch every process sees at once).
-        max_wait_s: the longest one :meth:`wait` blocks [s] (a worker is delayed, never
-            starved).
-    """
-
-    def __init__(self, enabled: bool = True, max_wait_s: float = MAX_WAIT_S) -> None:
-        _check_durations(0.0, max_wait_s)
-        self.max_wait_s = max_wait_s
-        self._a = mp.get_context("spawn").RawArray("d", 3)
-        self.enabled = enabled
-
-    def __repr__(self) -> str:
-        n, until, _ = self._a
-        return f"SharedGate(enabled={self.enabled}, answering={int(n)}, until={until:.3f})"
-
-    @property
-    def enabled(self) -> bool:
-        return bool(self._a[2])
-
-    @enabled.setter
-    def enabled(self, on: bool) -> None:
-        self._a[2] = 1.0 if on else 0.0
-
-    def publish(self, answering: int, grace_end: float) -> None:
-        """The server's side: ``answering`` answers run; the last grace ends at ``grace_end``
-        [s, monotonic]."""
-        self._a[1] = max(self._a[1], grace_end)
-        self._a[0] = float(answering)
-
-    def busy(self) -> bool:
-        """An answer runs, or its grace has not ended."""
-        a = self._a
-        return a[0] > 0 or time.monotonic() < a[1]
-
-    def wait(self, poll_s: float = POLL_S) -> float:
-        """A worker's checkpoint: sleep while :meth:`busy` (polled every ``poll_s``), at most
-        ``max_wait_s``; the time waited [s]."""
-        if not self.enabled or not self.busy():
-            return 0.0
-        t0 = time.monotonic()
-        deadline = t0 + self.max_wait_s
-        while self.busy() and (now := time.monotonic()) < deadline:
-            time.sleep(min(poll_s, deadline - now))
-        return time.monotonic() - t0
-
-
 class Foreground:
     """The gate (one per server; a tab alone makes its own).
 
@@ -128,22 +58,18 @@ class Foreground:
         enabled: False: :meth:`wait` returns at once (background work competes with answers).
         grace_s: background work waits this long after the last answer ended [s].
         max_wait_s: the longest one :meth:`wait` blocks [s].
-        shared: the gate's face for the closed-loop workers (each answer is published there);
-            None: they do not wait.
     """
 
     def __init__(
-        self,
-        enabled: bool = True,
-        grace_s: float = GRACE_S,
-        max_wait_s: float = MAX_WAIT_S,
-        shared: SharedGate | None = None,
+        self, enabled: bool = True, grace_s: float = GRACE_S, max_wait_s: float = MAX_WAIT_S
     ) -> None:
-        _check_durations(grace_s, max_wait_s)
+        if grace_s < 0 or max_wait_s < 0:
+            raise ValueError(
+                f"grace_s and max_wait_s are durations >= 0 [s], got {grace_s} and {max_wait_s}"
+            )
         self.enabled = enabled
         self.grace_s = grace_s
         self.max_wait_s = max_wait_s
-        self.shared = shared
         self.stats = ForegroundStats()
         #: called with (start, end) [s, ``time.perf_counter``] of each wait that blocked
         self.on_wait: Callable[[float, float], None] | None = None
@@ -176,8 +102,6 @@ class Foreground:
         with self._cv:
             self._answering[me] = self._answering.get(me, 0) + 1
             self.stats.answers += 1
-            if self.shared is not None:
-                self.shared.publish(len(self._answering), 0.0)
         try:
             yield
         finally:
@@ -189,8 +113,6 @@ class Foreground:
                     self._until = {o: u for o, u in self._until.items() if u > now}
                     self._until[me] = now + self.grace_s
                     self._cv.notify_all()
-                if self.shared is not None:
-                    self.shared.publish(len(self._answering), max(self._until.values(), default=0))
 
     def wait(self, owner: object = None) -> float:
         """A checkpoint of ``owner``'s background work: block while another owner answers or
@@ -220,4 +142,4 @@ class Foreground:
         return waited
 
 
-__all__ = ["GRACE_S", "MAX_WAIT_S", "POLL_S", "Foreground", "ForegroundStats", "SharedGate"]
+__all__ = ["GRACE_S", "MAX_WAIT_S", "Foreground", "ForegroundStats"]

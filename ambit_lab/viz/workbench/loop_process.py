@@ -6,10 +6,7 @@ interpreter's thread switches. :class:`LoopProcesses` runs each closed loop in a
 of its own (spawned once, then reused: importing the stack and loading the robot takes 5-10 s),
 streaming the progress back and taking a Cancel to the child. The workers run at a lower
 priority than the server (``nice``): a closed loop is batch work, and on a machine with fewer
-cores than busy processes the scheduler then gives the tabs' answers the core first. Given the
-server's :class:`~ambit_lab.viz.workbench.foreground.SharedGate`, a worker also pauses after
-each control step while a tab answers (a priority leaves the second core busy; the pause frees
-it).
+cores than busy processes the scheduler then gives the tabs' answers the core first.
 
 :class:`InThread` runs the same two calls on the calling thread (a workbench without workers,
 and the worker's own loop).
@@ -35,7 +32,6 @@ from ambit_lab.control.track import frozen_body_t_sat_s
 from ambit_lab.model import Robot
 from ambit_lab.planner.methods import MethodCfg, run_method
 from ambit_lab.tasks import Task
-from ambit_lab.viz.workbench.foreground import SharedGate
 
 STEP_EVERY_S = 0.1  # a worker reports progress at most this often [s]
 START_TIMEOUT_S = 120.0  # a new worker must be ready within this [s]
@@ -68,9 +64,9 @@ class InThread:
         return run_method(self.robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
 
 
-def _serve(conn: Any, robot_name: str, nice: int = 0, gate: SharedGate | None = None) -> None:
+def _serve(conn: Any, robot_name: str, nice: int = 0) -> None:
     """A worker's loop (the child process): lower its priority by ``nice``, load the robot
-    once, then serve requests (pausing at ``gate`` after each control step)."""
+    once, then serve requests."""
     from ambit_lab.model.robot import shared_robot
 
     if nice:
@@ -89,8 +85,6 @@ def _serve(conn: Any, robot_name: str, nice: int = 0, gate: SharedGate | None = 
             return
 
         def hook(done: int, total: int, last: list[float] = [0.0]) -> None:  # noqa: B006
-            if gate is not None:
-                gate.wait()
             if conn.poll() and conn.recv() == "cancel":
                 raise _CancelledError
             now = time.monotonic()
@@ -113,19 +107,13 @@ def _serve(conn: Any, robot_name: str, nice: int = 0, gate: SharedGate | None = 
 
 class LoopWorker:
     """One worker process (spawned) for the robot ``robot_name``, serving one request at a
-    time, ``nice`` (an ``os.nice`` increment) below the server's priority, pausing at ``gate``
-    (the server's answers) after each control step."""
+    time, ``nice`` (an ``os.nice`` increment) below the server's priority."""
 
-    def __init__(
-        self, robot_name: str, nice: int = WORKER_NICE, gate: SharedGate | None = None
-    ) -> None:
+    def __init__(self, robot_name: str, nice: int = WORKER_NICE) -> None:
         ctx = mp.get_context("spawn")
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(
-            target=_serve,
-            args=(child, robot_name, nice, gate),
-            daemon=True,
-            name="ambit-closed-loop",
+            target=_serve, args=(child, robot_name, nice), daemon=True, name="ambit-closed-loop"
         )
         self.proc.start()
         child.close()
@@ -189,16 +177,11 @@ class LoopProcesses:
         robot_name: the robot the workers load (with its default scene options, as the
             workbench loads it).
         nice: the workers' niceness above the server's (:data:`WORKER_NICE`).
-        gate: the server's answers as the workers see them: each pauses there after every
-            control step (None: they do not pause).
     """
 
-    def __init__(
-        self, robot_name: str, nice: int = WORKER_NICE, gate: SharedGate | None = None
-    ) -> None:
+    def __init__(self, robot_name: str, nice: int = WORKER_NICE) -> None:
         self.robot_name = robot_name
         self.nice = nice
-        self.gate = gate
         self._idle: list[LoopWorker] = []
         self._all: list[LoopWorker] = []
         self._lock = threading.Lock()
@@ -214,7 +197,7 @@ class LoopProcesses:
         with self._lock:
             w = self._idle.pop() if self._idle else None
         if w is None or not w.proc.is_alive():
-            w = LoopWorker(self.robot_name, self.nice, self.gate)
+            w = LoopWorker(self.robot_name, self.nice)
             with self._lock:
                 self._all.append(w)
         try:
