@@ -39,7 +39,8 @@ cost each other, without the closed loops);
 times, and one round alone at the end; each load round is held to the single-tab median of the
 rounds alone around it (the bar then moves with the machine's minutes, not across them);
 ``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
-overlapped it in the server (``load_trace.py``); ``--no-answers-first`` lets the tabs'
+overlapped it in the server (``load_trace.py``), and where the callbacks' time went (their own
+CPU, queued for a core, the server's CPU: all callbacks against those of the slow edits); ``--no-answers-first`` lets the tabs'
 background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
 turns the gate on and off every S seconds of the load phase and reports both arms
 (``answers_first_ab``; the bar's counts are then those of both arms together); with
@@ -575,10 +576,13 @@ def _write_trace(
 ) -> None:
     """The slow edits under load, each with what overlapped it in the server (to ``dest``)."""
     lines = []
+    slow: list[tuple[float, float]] = []
     for e in EDITS:
         edits = [(f"tab {i} {e} {k}", at, ms) for i, x, k, at, ms in _timed_edits(loaded) if x == e]
         lines += load_trace.explain(tracer, edits, median(single[e]))
+        slow += [(at, at + ms / 1e3) for _, at, ms in edits if ms > 2.0 * median(single[e])]
     lines += ["", "heartbeats held over 10 ms, with what ran meanwhile:", *load_trace.holds(tracer)]
+    lines += ["", *load_trace.costs(tracer, slow)]
     kinds = sorted({k for k, *_ in tracer.spans})
     for kind in kinds:
         ms = sorted(1e3 * (b - a) for k, _, a, b in tracer.spans if k == kind)

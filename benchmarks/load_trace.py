@@ -9,7 +9,10 @@ same in the users' processes):
 - ``gate``: each time background work waited for an answer (:mod:`~ambit_lab.viz.workbench.
   foreground`);
 - ``callback``: each callback viser runs on its thread pool (GUI events: the users' clicks and
-  edits), start and end;
+  edits), start and end, with the CPU time its thread used, the time it waited runnable for
+  a core (``queued``: another process had the cores) and the CPU time of the whole server
+  process meanwhile [ms]; what is left of the wall time was waiting for the interpreter, or
+  the hypervisor's (a stolen vCPU counts as none of them);
 - ``gil``: a thread that sleeps 1 ms over and over; when it wakes more than ``LAG_S`` late, the
   interpreter was held by other threads (or the process was off the cores) for that long;
 - ``loop``: the same on viser's event loop (the thread that sends every tab's messages).
@@ -34,6 +37,13 @@ LAG_S = 0.002  # a heartbeat this late is recorded [s]
 TICK_S = 0.001  # the heartbeats' sleep [s]
 
 
+def _run_delay_s() -> float:
+    """How long the calling thread has waited runnable for a core, in all [s] (the kernel's
+    ``schedstat``: time on a run queue, not running)."""
+    with open(f"/proc/self/task/{threading.get_native_id()}/schedstat") as f:
+        return int(f.read().split()[1]) * 1e-9
+
+
 def _name(fn: Callable[..., Any]) -> str:
     """A callable's qualified name, a lambda's with the line it was written on."""
     name = getattr(fn, "__qualname__", type(fn).__name__).replace(".<locals>", "")
@@ -46,6 +56,9 @@ class Trace:
     """Spans ``(kind, name, t0, t1)`` [s, perf_counter] recorded while installed."""
 
     spans: list[tuple[str, str, float, float]] = field(default_factory=list)
+    #: per callback: (start [s], wall, its thread's CPU, queued for a core, the process's CPU
+    #: [ms])
+    costs: list[tuple[float, float, float, float, float]] = field(default_factory=list)
     _stop: threading.Event = field(default_factory=threading.Event)
     _undo: list[Callable[[], None]] = field(default_factory=list)
 
@@ -82,11 +95,17 @@ class Trace:
             name = _name(fn)
 
             def run() -> Any:
-                t0 = time.perf_counter()
+                t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
+                q0 = _run_delay_s()
                 try:
                     return fn(*args, **kw)
                 finally:
-                    trace.add("callback", name, t0, time.perf_counter())
+                    t1 = time.perf_counter()
+                    ms = [1e3 * x for x in (t1 - t0, time.thread_time() - c0, _run_delay_s() - q0)]
+                    ms.append(1e3 * (time.process_time() - p0))
+                    trace.costs.append((t0, ms[0], ms[1], ms[2], ms[3]))
+                    cpu = f"[cpu {ms[1]:.1f}, queued {ms[2]:.1f}, process {ms[3]:.1f}]"
+                    trace.add("callback", f"{name} {cpu}", t0, t1)
 
             return submit(run)
 
@@ -142,6 +161,27 @@ def explain(trace: Trace, edits: list[tuple[str, float, float]], single_ms: floa
     return out
 
 
+def costs(trace: Trace, slow: list[tuple[float, float]]) -> list[str]:
+    """Where the callbacks' time went: the medians of wall time, their thread's CPU, time
+    queued for a core and the server process's CPU [ms], over all callbacks and over those
+    that overlapped one of the ``slow`` edits (from, to [s])."""
+    groups = {
+        "all callbacks": trace.costs,
+        "callbacks of slow edits": [
+            c for c in trace.costs if any(a < c[0] + c[1] / 1e3 and c[0] < b for a, b in slow)
+        ],
+    }
+    out = []
+    for label, rows in groups.items():
+        if rows:
+            med = [sorted(r[i] for r in rows)[len(rows) // 2] for i in range(1, 5)]
+            out.append(
+                f"{label} ({len(rows)}): wall {med[0]:.1f}, cpu {med[1]:.1f}, queued "
+                f"{med[2]:.1f}, process {med[3]:.1f} ms (medians)"
+            )
+    return out
+
+
 def holds(trace: Trace, min_ms: float = 10.0) -> list[str]:
     """One paragraph per heartbeat late by more than ``min_ms`` (the interpreter or viser's
     event loop held that long), with the work and callbacks that overlapped it."""
@@ -158,4 +198,4 @@ def holds(trace: Trace, min_ms: float = 10.0) -> list[str]:
     return out
 
 
-__all__ = ["Trace", "explain", "holds"]
+__all__ = ["Trace", "costs", "explain", "holds"]
