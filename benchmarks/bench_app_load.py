@@ -40,13 +40,13 @@ times, and one round alone at the end; each load round is held to the single-tab
 rounds alone around it (the bar then moves with the machine's minutes, not across them);
 ``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
 overlapped it in the server (``load_trace.py``), and where the callbacks' time went (their own
-CPU, queued for a core, the server's CPU: all callbacks against those of the slow edits); ``--no-answers-first`` lets the tabs'
-background work compete with the answers (``WorkbenchCfg.answers_first``); ``--ab-period-s S``
-turns the gate on and off every S seconds of the load phase and reports both arms
-(``answers_first_ab``; the bar's counts are then those of both arms together); with
-``--ab-what loop_idle``, the closed-loop workers' main threads under ``SCHED_IDLE`` against
-their niceness (``loop_idle_ab``); with
-``--ab-what heartbeat``, a 1 ms heartbeat thread in the server instead (``heartbeat_ab``);
+CPU, queued for a core, the server's CPU: all callbacks against those of the slow edits);
+``--no-answers-first`` lets the tabs' background work compete with the answers
+(``WorkbenchCfg.answers_first``); ``--ab-period-s S`` turns the gate on and off every S seconds
+of the load phase and reports both arms (``answers_first_ab``; the bar's counts are then those
+of both arms together); with ``--ab-what loop_idle``, the closed-loop workers' main threads
+under ``SCHED_IDLE`` against their niceness instead (``loop_idle_ab``); with ``--ab-what
+heartbeat``, a 1 ms heartbeat thread in the server (``heartbeat_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
