@@ -557,6 +557,8 @@ def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (off by default), or a heartbeat thread (off by default)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
+        if wb.loops is None:
+            raise SystemExit("--ab-what loop_idle needs closed-loop worker processes")
         pids = [w.proc.pid for w in wb.loops._all]
 
         def policy(on: bool) -> None:
@@ -579,8 +581,9 @@ def _write_trace(
     slow: list[tuple[float, float]] = []
     for e in EDITS:
         edits = [(f"tab {i} {e} {k}", at, ms) for i, x, k, at, ms in _timed_edits(loaded) if x == e]
-        lines += load_trace.explain(tracer, edits, median(single[e]))
-        slow += [(at, at + ms / 1e3) for _, at, ms in edits if ms > 2.0 * median(single[e])]
+        base = median(single[e])
+        lines += load_trace.explain(tracer, edits, base)
+        slow += [(at, at + ms / 1e3) for _, at, ms in edits if ms > 2.0 * base]
     lines += ["", "heartbeats held over 10 ms, with what ran meanwhile:", *load_trace.holds(tracer)]
     lines += ["", *load_trace.costs(tracer, slow)]
     kinds = sorted({k for k, *_ in tracer.spans})
@@ -732,10 +735,11 @@ def main(
         per_tab.append(row)
     within = sum(r <= 2.0 for r in all_ratios)
     alone = [x / single_med[e] for e in EDITS for x in single[e]]  # the bar, on the tab alone
+    alone_within = sum(r <= 2.0 for r in alone)
     res_out: dict[str, Any] = {
         "single_tab_ms_median": single_med,
         "single_tab_edits": len(alone),
-        "single_tab_edits_within_2x_median": sum(r <= 2.0 for r in alone),
+        "single_tab_edits_within_2x_median": alone_within,
         "single_tab_worst_ratio": max(alone),
         # is the load's tail heavier than the tab's alone? (one-sided Fisher's exact test on the
         # edits over 2x: a small p says the load adds misses the machine alone does not make)
@@ -743,7 +747,7 @@ def main(
             fisher_exact(
                 [
                     [len(all_ratios) - within, within],
-                    [sum(r > 2.0 for r in alone), sum(r <= 2.0 for r in alone)],
+                    [len(alone) - alone_within, alone_within],
                 ],
                 alternative="greater",
             ).pvalue

@@ -24,6 +24,7 @@ spans that overlap it.
 from __future__ import annotations
 
 import asyncio
+import statistics
 import threading
 import time
 from collections.abc import Callable
@@ -101,9 +102,10 @@ class Trace:
                     return fn(*args, **kw)
                 finally:
                     t1 = time.perf_counter()
-                    ms = [1e3 * x for x in (t1 - t0, time.thread_time() - c0, _run_delay_s() - q0)]
-                    ms.append(1e3 * (time.process_time() - p0))
-                    trace.costs.append((t0, ms[0], ms[1], ms[2], ms[3]))
+                    mine, queued = time.thread_time() - c0, _run_delay_s() - q0
+                    ours = time.process_time() - p0
+                    ms = (1e3 * (t1 - t0), 1e3 * mine, 1e3 * queued, 1e3 * ours)
+                    trace.costs.append((t0, *ms))
                     cpu = f"[cpu {ms[1]:.1f}, queued {ms[2]:.1f}, process {ms[3]:.1f}]"
                     trace.add("callback", f"{name} {cpu}", t0, t1)
 
@@ -174,7 +176,7 @@ def costs(trace: Trace, slow: list[tuple[float, float]]) -> list[str]:
     out = []
     for label, rows in groups.items():
         if rows:
-            med = [sorted(r[i] for r in rows)[len(rows) // 2] for i in range(1, 5)]
+            med = [statistics.median(r[i] for r in rows) for i in range(1, 5)]
             out.append(
                 f"{label} ({len(rows)}): wall {med[0]:.1f}, cpu {med[1]:.1f}, queued "
                 f"{med[2]:.1f}, process {med[3]:.1f} ms (medians)"
