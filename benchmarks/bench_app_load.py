@@ -31,7 +31,7 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first]
-[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat]]
+[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|reuse_editors]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -46,7 +46,9 @@ CPU, queued for a core, the server's CPU: all callbacks against those of the slo
 of the load phase and reports both arms (``answers_first_ab``; the bar's counts are then those
 of both arms together); with ``--ab-what loop_idle``, the closed-loop workers' main threads
 under ``SCHED_IDLE`` against their niceness instead (``loop_idle_ab``); with ``--ab-what
-heartbeat``, a 1 ms heartbeat thread in the server (``heartbeat_ab``);
+heartbeat``, a 1 ms heartbeat thread in the server (``heartbeat_ab``); with ``--ab-what
+reuse_editors``, a removed constraint's fields kept hidden for the next against removed
+(``TabGui.reuse_editors``, ``reuse_editors_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -363,7 +365,7 @@ def run_wire(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat", "loop_idle"] = "answers_first",
+    ab_what: Literal["answers_first", "heartbeat", "loop_idle", "reuse_editors"] = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
 ) -> Run:
@@ -567,6 +569,13 @@ def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
                 os.sched_setscheduler(pid, pol, os.sched_param(0))
 
         return Alternation(policy, period_s, default_on=False)
+    if what == "reuse_editors":  # kept constraint fields shown again, or new ones mounted
+
+        def reuse(on: bool) -> None:
+            for tab in list(wb.sessions.values()):
+                tab.gui.reuse_editors = on
+
+        return Alternation(reuse, period_s)
     if what == "heartbeat":
         beat = Heartbeat()
         return Alternation(lambda on: setattr(beat, "on", on), period_s, default_on=False)
@@ -688,7 +697,7 @@ def main(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat", "loop_idle"] = "answers_first",
+    ab_what: Literal["answers_first", "heartbeat", "loop_idle", "reuse_editors"] = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
 ) -> None:

@@ -88,7 +88,8 @@ class WireClient(HeadlessClient):
 
     # -- reading the GUI ----------------------------------------------------------------------
     def text(self) -> str:
-        """Every visible markdown's content as text (:func:`plain`), in arrival order."""
+        """Every shown markdown's content (visible, in visible folders) as text (:func:`plain`),
+        in arrival order."""
         with self._cv:
             return self._text()
 
@@ -96,12 +97,21 @@ class WireClient(HeadlessClient):
         return "\n".join(
             plain(str(c["props"].get("_markdown", "")))  # viser sends it as "_markdown"
             for c in self.components.values()
-            if c["type"] == "GuiMarkdownMessage" and c["props"].get("visible", True)
+            if c["type"] == "GuiMarkdownMessage" and self._shown(c)
         )
 
+    def _shown(self, c: dict[str, Any]) -> bool:
+        """The component is visible, and so is every folder it is in (as the page shows it)."""
+        while c.get("props", {}).get("visible", True):
+            parent = self.components.get(c.get("container_uuid", ""))
+            if parent is None:
+                return True
+            c = parent
+        return False
+
     def find(self, label: str, kind: str = "GuiButtonMessage", timeout_s: float = 0.0) -> str:
-        """The uuid of the first visible component of message type ``kind`` labelled ``label``,
-        waiting up to ``timeout_s`` for it to arrive.
+        """The uuid of the first shown component (visible, in visible folders) of message type
+        ``kind`` labelled ``label``, waiting up to ``timeout_s`` for it to arrive.
 
         Raises:
             KeyError: no such component; the message lists the labels there are.
@@ -110,7 +120,7 @@ class WireClient(HeadlessClient):
         def match() -> str | None:
             for uuid, c in self.components.items():
                 p = c.get("props", {})
-                if c["type"] == kind and p.get("label") == label and p.get("visible", True):
+                if c["type"] == kind and p.get("label") == label and self._shown(c):
                     return uuid
             return None
 

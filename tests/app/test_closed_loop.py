@@ -59,6 +59,9 @@ def test_closed_loop_equals_ambit_rollout(
     trajectory; the main robot then plays ours with B1's ghost on the same clock."""
     s = open_tab()
     s.load_episode(SHORT_EPISODE)
+    assert s.wait_idle()  # B1's ghost is in the scene from the start, hidden
+    ghost_nodes = list(s.closed_loop.ghost.nodes)
+    assert ghost_nodes and not s.closed_loop.ghost.shown
     s.gui.k_num.value = 8
     s.gui.sample_seed.value = 3
     if with_box:
@@ -104,7 +107,8 @@ def test_closed_loop_equals_ambit_rollout(
     assert s.state.execution is cl.ours.execution and s.closed_loop.playing
     s.seek(1.5)
     assert s.wait_idle()
-    assert s.closed_loop.ghost.shown
+    assert s.closed_loop.ghost.shown  # posed, its geometry not sent again
+    assert all(a is b for a, b in zip(s.closed_loop.ghost.nodes, ghost_nodes, strict=True))
     names = [tr.get("name") for tr in s.gui.exec_plot.figure["data"]]
     assert "B1 left [cm]" in names and "left hand [cm]" in names
     s.select(0)  # a dataset candidate: the closed loop's ghost goes

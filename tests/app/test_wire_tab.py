@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from ambit_lab.planner import ConstraintSet
+from ambit_lab.planner import ConstraintSet, PelvisKeepOutBox
 from ambit_lab.planner.fan import default_keep_out_box
 from ambit_lab.viz.wire_client import WireClient
 from ambit_lab.viz.workbench import survivors
@@ -44,3 +44,37 @@ def test_add_and_resize_a_box_over_the_wire(workbench: Any) -> None:
     finally:
         a.close()
         b.close()
+
+
+def test_a_removed_boxs_fields_are_hidden_and_shown_again_for_the_next(workbench: Any) -> None:
+    a, tab = _connect(workbench)
+    try:
+        fan, tol = tab.fan, tab.state.tolerance
+        box = default_keep_out_box(fan, tol)
+        n = survivors(fan, tol, ConstraintSet((box,)))
+        for k in range(3):  # add, clear, add again: the first box's folder comes back
+            a.click("Add keep-out box")
+            a.wait_for_text(f"constraints (1): survive: {n} valid", 30.0)
+            field = a.find("size [m]", "GuiVector3Message", 30.0)
+            label = tab.state.labels[0]
+            folders = [
+                c
+                for c in a.components.values()
+                if c["type"] == "GuiFolderMessage"
+                and str(c["props"].get("label", "")).startswith(PelvisKeepOutBox.type_name)
+            ]
+            assert len(folders) == 1 and folders[0]["props"]["label"] == label, k
+            if k < 2:
+                a.click("Clear constraints")
+                a.wait_for_text("no constraints: survive:", 30.0)
+                with pytest.raises(KeyError):  # hidden with its folder
+                    a.find("size [m]", "GuiVector3Message")
+        # the kept fields edit the new box, under its new label
+        bigger = (box.size_m[0] + 0.16, *box.size_m[1:])
+        m = survivors(fan, tol, ConstraintSet((dataclasses.replace(box, size_m=bigger),)))
+        a.send_update(field, value=bigger)
+        a.wait_for_text(f"constraints (1): survive: {m} valid", 30.0)
+        assert tab.state.labels == [label] and label.endswith("3")
+        assert tab.state.constraints.constraints[0].size_m == pytest.approx(bigger)
+    finally:
+        a.close()

@@ -3,6 +3,7 @@ does (a click, a typed value); the server's callbacks run and their answers arri
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import pytest
@@ -44,14 +45,37 @@ def test_click_and_value_reach_the_server_and_the_answer_arrives(server: viser.V
         client.close()
 
 
+def test_a_hidden_folder_hides_what_it_holds(server: viser.ViserServer) -> None:
+    folder = server.gui.add_folder("box 1")
+    with folder:
+        server.gui.add_button("Remove")
+        server.gui.add_markdown("inside")
+    server.gui.add_markdown("outside")
+    client = WireClient(server.get_port())
+    try:
+        client.wait_for_text("inside", 30.0)
+        assert client.find("Remove", timeout_s=30.0)
+        folder.visible = False
+        server.flush()
+        deadline = time.monotonic() + 30.0
+        while "inside" in client.text() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert "inside" not in client.text() and "outside" in client.text()
+        with pytest.raises(KeyError):
+            client.find("Remove")
+        folder.visible = True
+        client.wait_for_text("inside", 30.0)
+        assert client.find("Remove")
+    finally:
+        client.close()
+
+
 def test_find_names_the_labels_there_are(server: viser.ViserServer) -> None:
     server.gui.add_button("Ping")
     client = WireClient(server.get_port())
     try:
         client.wait_for_text("", 30.0)
         server.flush()
-        import time
-
         deadline = time.monotonic() + 30.0
         while not client.components and time.monotonic() < deadline:
             time.sleep(0.02)

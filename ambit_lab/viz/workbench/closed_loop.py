@@ -182,6 +182,16 @@ class ClosedLoopPanel:
         self.ghost = GhostRobots(tab.api, model, prefix="/closed_loop_b1", opacity=0.6)
         self._mj = mujoco.MjData(model)  # the painter's kinematics scratch for the ghost
         self._ghost_shown = False
+        tab.scene.painter.submit("closed_loop_b1", self._send_ghost)
+
+    def _send_ghost(self) -> None:
+        """Send the ghost's geometry hidden, with the tab's first scene (on the painter): its
+        first showing, at the end of the tab's first closed loop, then sends poses only (the
+        geometry then held the painter 48 ms and the event loop 11 ms under load, and delayed
+        another tab's answer 4x)."""
+        mujoco.mj_kinematics(self.tab.data.robot.mj_model, self._mj)
+        self.ghost.set_poses([self._mj], np.array([B1_RGB], dtype=np.uint8))
+        self.ghost.hide()
 
     def __repr__(self) -> str:
         return f"ClosedLoopPanel(status={self.tab.state.closed_loop.status!r})"

@@ -64,12 +64,16 @@ def empty_figure() -> Any:
 
 
 class ConstraintFields:
-    """The GUI fields of one constraint in its folder; :meth:`read` builds the constraint."""
+    """The GUI fields of one constraint in its folder; :meth:`read` builds the constraint.
+
+    A removed constraint's fields are hidden and kept for the next constraint of their type
+    (:meth:`reuse`): mounting a folder of fields took the painter 10-20 ms of the interpreter
+    under load, a hold that delayed other tabs' answers; showing kept ones is a few messages."""
 
     def __init__(self, gui: TabGui, label: str) -> None:
         self.gui = gui
         self.label = label
-        self.folder = gui.api.gui.add_folder(label)
+        self.folder = gui.api.gui.add_folder(label, order=gui.next_order())
 
     def read(self) -> Constraint:
         raise NotImplementedError
@@ -85,8 +89,17 @@ class ConstraintFields:
             button = self.gui.api.gui.add_button("Remove", color="red")
         button.on_click(lambda _: self.gui.user(lambda: self.gui.tab.remove_constraint(self.label)))
 
-    def remove(self) -> None:
-        self.folder.remove()
+    def hide(self) -> None:
+        """Hide the folder (kept for :meth:`reuse`)."""
+        self.folder.visible = False
+
+    def reuse(self, label: str, c: Constraint) -> None:
+        """Show the hidden folder again for constraint ``c`` labelled ``label``, after the
+        constraints shown."""
+        self.label = label
+        self.write(c)
+        folder = self.folder
+        folder.label, folder.order, folder.visible = label, self.gui.next_order(), True
 
 
 class BoxFields(ConstraintFields):
@@ -208,6 +221,11 @@ class TabGui:
         self.api = api
         self.tab = tab
         self.editors: dict[str, ConstraintFields] = {}
+        #: a removed constraint's fields are hidden and kept for the next of their type
+        #: (:meth:`ConstraintFields.reuse`); False: removed (a lever the load check measures)
+        self.reuse_editors = True
+        self._spare: dict[type[ConstraintFields], list[ConstraintFields]] = {}  # hidden ones
+        self._order = 0
         self._quiet_depth = 0
         g = api.gui
         st = tab.state
@@ -436,15 +454,25 @@ class TabGui:
             labels = set(st.labels)
             for label in list(self.editors):
                 if label not in labels:
-                    self.editors.pop(label).remove()
+                    editor = self.editors.pop(label)
+                    if self.reuse_editors:
+                        editor.hide()
+                        self._spare.setdefault(type(editor), []).append(editor)
+                    else:
+                        editor.folder.remove()
             for label, c in zip(st.labels, st.constraints, strict=True):
                 editor = self.editors.get(label)
-                if editor is None:
+                if editor is not None:
+                    editor.write(c)
+                    continue
+                spare = self._spare.get(FIELDS[type(c)])
+                if spare:
+                    editor = spare.pop()
+                    editor.reuse(label, c)
+                else:
                     with self._constraint_anchor:
                         editor = FIELDS[type(c)](self, label, c)  # type: ignore[call-arg]
-                    self.editors[label] = editor
-                else:
-                    editor.write(c)
+                self.editors[label] = editor
         self.show_counts(st)
 
     def show_samples(self, st: TabState) -> None:
@@ -464,6 +492,11 @@ class TabGui:
         else:
             _text(self.sample_md, sample_markdown(st))
         _text(self.stages_md, stages_markdown(st))
+
+    def next_order(self) -> float:
+        """The GUI order of the next constraint folder shown (after those shown)."""
+        self._order += 1
+        return float(self._order)
 
     def editor(self, label: str) -> ConstraintFields:
         """The fields of the constraint labelled ``label``."""
