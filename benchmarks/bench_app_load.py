@@ -31,7 +31,7 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first]
-[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|reuse_editors]]
+[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|reuse_editors|switch_interval]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -48,7 +48,8 @@ of both arms together); with ``--ab-what loop_idle``, the closed-loop workers' m
 under ``SCHED_IDLE`` against their niceness instead (``loop_idle_ab``); with ``--ab-what
 heartbeat``, a 1 ms heartbeat thread in the server (``heartbeat_ab``); with ``--ab-what
 reuse_editors``, a removed constraint's fields kept hidden for the next against removed
-(``TabGui.reuse_editors``, ``reuse_editors_ab``);
+(``TabGui.reuse_editors``, ``reuse_editors_ab``); with ``--ab-what switch_interval``, the
+server's interpreter switch interval at 1 ms against the default 5 ms (``switch_interval_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -79,6 +80,9 @@ from ambit_lab.provenance import RESULTS, write_json_with_provenance
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text_js
 from ambit_lab.viz.workbench import survivors
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE
+
+#: the levers ``--ab-what`` turns on and off
+AbWhat = Literal["answers_first", "heartbeat", "loop_idle", "reuse_editors", "switch_interval"]
 
 OUT = {
     "browser": RESULTS / "app" / "bench_load.json",
@@ -365,7 +369,7 @@ def run_wire(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat", "loop_idle", "reuse_editors"] = "answers_first",
+    ab_what: AbWhat = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
 ) -> Run:
@@ -569,6 +573,8 @@ def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
                 os.sched_setscheduler(pid, pol, os.sched_param(0))
 
         return Alternation(policy, period_s, default_on=False)
+    if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or at 5 ms
+        return Alternation(lambda on: sys.setswitchinterval(1e-3 if on else 5e-3), period_s, False)
     if what == "reuse_editors":  # kept constraint fields shown again, or new ones mounted
 
         def reuse(on: bool) -> None:
@@ -697,7 +703,7 @@ def main(
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
-    ab_what: Literal["answers_first", "heartbeat", "loop_idle", "reuse_editors"] = "answers_first",
+    ab_what: AbWhat = "answers_first",
     interleave: bool = False,
     closed_loops: bool = True,
 ) -> None:

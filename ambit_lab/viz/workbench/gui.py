@@ -454,16 +454,15 @@ class TabGui:
             labels = set(st.labels)
             for label in list(self.editors):
                 if label not in labels:
-                    editor = self.editors.pop(label)
+                    gone = self.editors.pop(label)
                     if self.reuse_editors:
-                        editor.hide()
-                        self._spare.setdefault(type(editor), []).append(editor)
+                        gone.hide()
+                        self._spare.setdefault(type(gone), []).append(gone)
                     else:
-                        editor.folder.remove()
+                        gone.folder.remove()
             for label, c in zip(st.labels, st.constraints, strict=True):
-                editor = self.editors.get(label)
-                if editor is not None:
-                    editor.write(c)
+                if (shown := self.editors.get(label)) is not None:
+                    shown.write(c)
                     continue
                 spare = self._spare.get(FIELDS[type(c)])
                 if spare:
