@@ -76,5 +76,6 @@ def test_a_removed_boxs_fields_are_hidden_and_shown_again_for_the_next(workbench
         a.wait_for_text(f"constraints (1): survive: {m} valid", 30.0)
         assert tab.state.labels == [label] and label.endswith("3")
         assert tab.state.constraints.constraints[0].size_m == pytest.approx(bigger)
+        assert tab.wait_idle()  # the scene's work sent before the tab closes
     finally:
         a.close()
