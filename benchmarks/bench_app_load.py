@@ -49,7 +49,8 @@ under ``SCHED_IDLE`` against their niceness instead (``loop_idle_ab``); with ``-
 heartbeat``, a 1 ms heartbeat thread in the server (``heartbeat_ab``); with ``--ab-what
 reuse_editors``, a removed constraint's fields kept hidden for the next against removed
 (``TabGui.reuse_editors``, ``reuse_editors_ab``); with ``--ab-what switch_interval``, the
-server's interpreter switch interval at 1 ms against the default 5 ms (``switch_interval_ab``);
+server's interpreter switch interval at 1 ms against the one it had (5 ms unless
+``--switch-interval-s``; ``switch_interval_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -559,9 +560,10 @@ class Alternation:
         }
 
 
-def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
+def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
-    ``SCHED_IDLE`` (off by default), or a heartbeat thread (off by default)."""
+    ``SCHED_IDLE`` (off by default), a heartbeat thread (off by default), the constraint fields
+    kept for reuse, or a 1 ms switch interval (off by default: the interval the server had)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         if wb.loops is None:
             raise SystemExit("--ab-what loop_idle needs closed-loop worker processes")
@@ -573,8 +575,9 @@ def _alternation(wb: Any, what: str, period_s: float) -> Alternation:
                 os.sched_setscheduler(pid, pol, os.sched_param(0))
 
         return Alternation(policy, period_s, default_on=False)
-    if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or at 5 ms
-        return Alternation(lambda on: sys.setswitchinterval(1e-3 if on else 5e-3), period_s, False)
+    if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or as it was
+        was = sys.getswitchinterval()
+        return Alternation(lambda on: sys.setswitchinterval(1e-3 if on else was), period_s, False)
     if what == "reuse_editors":  # kept constraint fields shown again, or new ones mounted
 
         def reuse(on: bool) -> None:
