@@ -50,12 +50,14 @@ def frame_ms(page: Any, api: Any, reps: int) -> float:
 
 def main(reps: int = 10, json: bool = False, out: Path | None = None) -> None:
     """Print (and with ``out``, write) the frame medians [ms] of each configuration."""
-    from playwright.sync_api import sync_playwright
+    from playwright.sync_api import ViewportSize, sync_playwright
 
     res: dict[str, float] = {}
     with sync_playwright() as p, serve_workbench() as wb:
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
-        page = browser.new_page(viewport=VIEWPORT)
+        page = browser.new_page(
+            viewport=ViewportSize(width=VIEWPORT["width"], height=VIEWPORT["height"])
+        )
         page.goto(f"http://127.0.0.1:{wb.server.get_port()}/?fixedDpr=1")
         page.wait_for_function(wait_for_text_js("no constraints: survive:"), timeout=120_000)
         page.wait_for_timeout(3000)  # meshes uploaded and drawn

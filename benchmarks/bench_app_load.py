@@ -260,7 +260,7 @@ def _edit_rounds(page: Any, tab: Any, rounds: int, reps: int) -> dict[str, list[
             page.wait_for_function(wait_for_text_js("no constraints: survive:"))
         try:
             for e, xs in time_edits(page, tab, reps, TIMEOUT_S).items():
-                out[e] += xs
+                out[e] += [a.painted_ms for a in xs]
         except Exception as err:
             text = page.inner_text("body")
             i = text.find("survive")
@@ -297,7 +297,7 @@ class Run:
     """What one mode's run measured (times [ms], CPU in cores, the leak check)."""
 
     single: dict[str, list[float]]
-    loaded: list[dict[str, list[float]]]
+    loaded: list[dict[str, Any]]  # per user: times [ms] per edit (and their bases, send times)
     loops: list[float]
     cpu_single: dict[str, Any]
     cpu_load: dict[str, Any]
@@ -447,7 +447,9 @@ def run_wire(
             loops += [ms / 1e3 for ms in looped["closed_loop"]]
         if interleave:
             singles.append(alone())
-        loaded = [_pooled([blk[i] for blk in block_results]) for i in range(5)]
+        loaded: list[dict[str, Any]] = [
+            _pooled([blk[i] for blk in block_results]) for i in range(5)
+        ]
         if interleave:  # each load block against the rounds alone around it
             bases = [
                 {e: median(_pooled(singles[b : b + 2])[e]) for e in EDITS} for b in range(blocks)
@@ -458,7 +460,7 @@ def run_wire(
                     for e in EDITS
                 }
         single = _pooled(singles)
-        extra = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
+        extra: dict[str, Any] = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
         if tracer is not None and trace is not None:
             tracer.uninstall()
             _write_trace(trace, tracer, single, loaded)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -66,7 +67,7 @@ def main() -> None:
                 per_step.append(t["verify"] / steps)
     b4 = B4(robot)
     b4_s = [b4.plan(task, seed=0).wall_s for task in tasks[: args.b4_tasks]]
-    figures = {
+    figures: dict[str, Any] = {
         "checkpoint": str(args.ckpt),
         "tasks": len(tasks),
         "plans": len(totals),

@@ -35,9 +35,9 @@ def _with_setters(robot: ViserRobot, ghost: GhostRobots, data: mujoco.MjData) ->
             node.position = data.xpos[b]
             node.wxyz = data.xquat[b]
         ids = np.fromiter(ghost.meshes, dtype=np.int64)
-        for node, b in zip(ghost.nodes, ids, strict=True):
-            node.batched_positions = data.xpos[b][None]
-            node.batched_wxyzs = data.xquat[b][None]
+        for gnode, b in zip(ghost.nodes, ids, strict=True):
+            gnode.batched_positions = data.xpos[b][None]
+            gnode.batched_wxyzs = data.xquat[b][None]
 
 
 def main(json: bool = False, reps: int = 60) -> None:

@@ -25,7 +25,12 @@ from ambit_lab.tasks import TaskSuiteCfg, make_shard
 def bench(name: str, episodes: int, backend: Backend = "auto") -> dict[str, float | str]:
     robot = load_robot(name)
     shard = make_shard(name, TaskSuiteCfg(), seed=0, count=episodes)
-    walls, bares, per_45, wbik, torque, both = [], [], [], [], [], []
+    walls: list[float] = []
+    bares: list[float] = []
+    per_45: list[float] = []
+    wbik: list[float] = []
+    torque: list[float] = []
+    both: list[float] = []
     cfg = RolloutCfg(backend=backend)
     ran = ""
     for task in shard.tasks():

@@ -82,7 +82,7 @@ class Trace:
                 names = ",".join(_name(fn) for fn in batch)
                 trace.add("work", f"{worker.name}: {names}", t0, time.perf_counter())
 
-        KeyedWorker.run_batch = traced_batch  # type: ignore[method-assign]
+        KeyedWorker.run_batch = traced_batch  # type: ignore[method-assign,assignment]
         self._undo.append(lambda: setattr(KeyedWorker, "run_batch", run_batch))
 
         if foreground is not None:
