@@ -133,6 +133,22 @@ ARM_JS = """(text) => {
 }"""
 
 
+#: viser's notice that the browser renders WebGL in software: true of every headless run here,
+#: and it covers the top left of the 3-D view.
+SOFTWARE_WEBGL_NOTICE = "Software WebGL rendering detected"
+_NOTICE_CLOSE = ".mantine-Notification-root:has-text('{}') .mantine-Notification-closeButton"
+
+
+def screenshot(page: Any, path: str | Path) -> bytes:
+    """``page.screenshot`` to ``path`` (PNG; its bytes returned), with viser's software-WebGL
+    notice closed first: it describes the machine, not the app, and hides part of the scene."""
+    close = page.locator(_NOTICE_CLOSE.format(SOFTWARE_WEBGL_NOTICE))
+    if close.count():
+        close.first.click()
+        page.get_by_text(SOFTWARE_WEBGL_NOTICE).wait_for(state="detached", timeout=5_000)
+    return bytes(page.screenshot(path=str(path)))
+
+
 def new_page(browser: Any, viewport: dict[str, int]) -> Any:
     """A page of ``browser`` (Playwright) with :data:`FRAME_JS` installed, for
     :func:`time_answer`."""
@@ -204,9 +220,11 @@ __all__ = [
     "CHROMIUM_ARGS",
     "FRAME_JS",
     "POLL_MS",
+    "SOFTWARE_WEBGL_NOTICE",
     "Answer",
     "center",
     "new_page",
+    "screenshot",
     "settle",
     "time_answer",
     "wait_for_text_js",

@@ -16,7 +16,7 @@ import pytest
 
 from ambit_lab.planner import ConstraintSet
 from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
-from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS
+from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, SOFTWARE_WEBGL_NOTICE, screenshot
 
 SHOTS = Path(__file__).resolve().parents[2] / "results" / "app"
 ARGS = list(CHROMIUM_ARGS)
@@ -71,8 +71,11 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
             page.wait_for_selector("canvas", timeout=60_000)
             _wait_text(page, r"survive: \d+", 60.0)
             time.sleep(2.0)  # meshes uploaded and drawn
-            png = page.screenshot(path=str(SHOTS / "01_loaded.png"))
+            png = screenshot(page, SHOTS / "01_loaded.png")
             assert _scene_pixel_std(png) > 5.0, "blank 3D view"
+            assert SOFTWARE_WEBGL_NOTICE not in page.inner_text("body"), (
+                "the notice covers the view"
+            )
 
             # choose an episode in the dropdown
             session = next(iter(workbench.sessions.values()))
@@ -85,7 +88,7 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
             m = _wait_text(page, r"(\d+) valid / (\d+)")
             assert (int(m.group(1)), int(m.group(2))) == (n_valid, len(fan))
             assert int(_wait_text(page, r"survive: (\d+)").group(1)) == n_valid
-            page.screenshot(path=str(SHOTS / "02_episode.png"))
+            screenshot(page, SHOTS / "02_episode.png")
 
             # a keep-out box across part of the fan: the count the library computes
             box = default_keep_out_box(fan, "mild")
@@ -95,7 +98,7 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
             page.get_by_role("button", name="Add keep-out box").click()
             _wait_text(page, rf"survive: {expected} valid")
             time.sleep(1.0)
-            page.screenshot(path=str(SHOTS / "03_keep_out_box.png"))
+            screenshot(page, SHOTS / "03_keep_out_box.png")
 
             # play: the time display advances
             t0 = _time_shown(page)
@@ -103,7 +106,7 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
             time.sleep(1.5)
             t1 = _time_shown(page)
             assert t1 > t0 + 0.3, (t0, t1)
-            page.screenshot(path=str(SHOTS / "04_playing.png"))
+            screenshot(page, SHOTS / "04_playing.png")
 
             # a second tab: its own episode, no constraints; the first tab is unchanged
             other = ctx.new_page()
@@ -149,7 +152,7 @@ def test_samples_in_chromium(workbench: Any) -> None:
             _wait_text(page, r"16 pass the filters")
             page.get_by_text("pass the filters").scroll_into_view_if_needed()
             time.sleep(1.0)
-            page.screenshot(path=str(SHOTS / "05_samples.png"))
+            screenshot(page, SHOTS / "05_samples.png")
 
             box = default_keep_out_box(tab.state.fan, tab.state.tolerance)
             expected = int(ConstraintSet((box,)).filter(lib.strategies).sum())
@@ -162,13 +165,13 @@ def test_samples_in_chromium(workbench: Any) -> None:
             _wait_text(page, r"chosen: (#\d+|none)")
             page.get_by_text("pass the filters").scroll_into_view_if_needed()
             time.sleep(1.0)
-            page.screenshot(path=str(SHOTS / "06_samples_keep_out_box.png"))
+            screenshot(page, SHOTS / "06_samples_keep_out_box.png")
 
             # the curves and the box magnified 4 times about the pelvis, with a scale bar
             tab.set_magnification(4.0)
             assert tab.wait_idle(60.0)
             assert tab.scene.scale_bar_length_m == pytest.approx(0.04)
             time.sleep(1.5)
-            page.screenshot(path=str(SHOTS / "07_magnified.png"))
+            screenshot(page, SHOTS / "07_magnified.png")
         finally:
             browser.close()

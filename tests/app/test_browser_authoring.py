@@ -19,7 +19,7 @@ from ambit_lab.experiments.e3 import SHIFT_LABELS, e3_shifts
 from ambit_lab.model import Robot
 from ambit_lab.provenance import REPO
 from ambit_lab.tasks import load_task_file, task_to_dict
-from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, wait_for_text_js
+from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, screenshot, wait_for_text_js
 from ambit_lab.viz.workbench.author_panel import GIZMO_SCALE
 from ambit_lab.viz.workbench.tab import survivors
 
@@ -74,7 +74,7 @@ def test_shift_preset_and_authoring_in_chromium(workbench: Any, r1: Robot, tmp_p
             assert tab.wait_idle(60.0)
             page.get_by_role("button", name="Apply shift").scroll_into_view_if_needed()
             page.wait_for_timeout(1500)
-            page.screenshot(path=str(SHOTS / "10_shift_preset.png"))
+            screenshot(page, SHOTS / "10_shift_preset.png")
 
             # authoring: drag a waypoint's gizmo up, then retime it in its slider's field
             page.get_by_role("button", name="Clear constraints").click()
@@ -116,7 +116,7 @@ def test_shift_preset_and_authoring_in_chromium(workbench: Any, r1: Robot, tmp_p
             assert tab.state.fan is None and tab.state.authoring.t_sat_s == t_sat
             page.get_by_text("frozen-body t_sat").scroll_into_view_if_needed()
             page.wait_for_timeout(1500)
-            page.screenshot(path=str(SHOTS / "09_authoring.png"))
+            screenshot(page, SHOTS / "09_authoring.png")
 
             path = tmp_path / "authored.json"
             tab.author.path_txt.value = str(path)  # the text field (its label has no id to fill)

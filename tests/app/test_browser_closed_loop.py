@@ -11,7 +11,7 @@ from typing import Any
 
 import pytest
 
-from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, wait_for_text_js
+from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, screenshot, wait_for_text_js
 
 SHOTS = Path(__file__).resolve().parents[2] / "results" / "app"
 EPISODE = 18  # traversal, T = 4.1 s (the browser tests' episode)
@@ -61,6 +61,6 @@ def test_closed_loop_in_chromium(workbench: Any) -> None:
             assert tab.closed_loop.playing and tab.closed_loop.ghost.shown
             page.get_by_text("closed loop 1: done").scroll_into_view_if_needed()
             time.sleep(1.5)
-            page.screenshot(path=str(SHOTS / "08_closed_loop.png"))
+            screenshot(page, SHOTS / "08_closed_loop.png")
         finally:
             browser.close()

@@ -17,7 +17,7 @@ from ambit_lab.hardware import load_command_file, simulate_supported, write_log
 from ambit_lab.model import Robot
 from ambit_lab.planner.fan import tolerance_index
 from ambit_lab.provenance import REPO
-from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, wait_for_text_js
+from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, screenshot, wait_for_text_js
 
 SHOTS = REPO / "results" / "app"
 COMMAND = REPO / "results" / "e5" / "commands" / "ep5_b1.json"
@@ -130,7 +130,7 @@ def test_coordinates_and_hardware_log_in_chromium(
             assert tab.state.selected == k and tab.wait_idle(60.0)
             page.mouse.move(5, 740)  # off the plot: no hover toolbar in the picture
             time.sleep(1.5)
-            page.screenshot(path=str(SHOTS / "11_coordinates.png"))
+            screenshot(page, SHOTS / "11_coordinates.png")
 
             # the hardware log: paths in the fields, "Open log" clicked in the page
             page.get_by_role("button", name="Clear constraints").click()
@@ -150,6 +150,6 @@ def test_coordinates_and_hardware_log_in_chromium(
             assert tab.wait_idle(60.0)
             page.mouse.move(5, 740)
             time.sleep(1.5)
-            page.screenshot(path=str(SHOTS / "12_hardware_log.png"))
+            screenshot(page, SHOTS / "12_hardware_log.png")
         finally:
             browser.close()
