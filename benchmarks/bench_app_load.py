@@ -31,7 +31,8 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first]
-[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|reuse_editors|switch_interval]]
+[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|reuse_editors|send_first|
+switch_interval]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -48,7 +49,10 @@ of both arms together); with ``--ab-what loop_idle``, the closed-loop workers' m
 under ``SCHED_IDLE`` against their niceness instead (``loop_idle_ab``); with ``--ab-what
 heartbeat``, a 1 ms heartbeat thread in the server (``heartbeat_ab``); with ``--ab-what
 reuse_editors``, a removed constraint's fields kept hidden for the next against removed
-(``TabGui.reuse_editors``, ``reuse_editors_ab``); with ``--ab-what switch_interval``, the
+(``TabGui.reuse_editors``, ``reuse_editors_ab``); with ``--ab-what send_first``, a
+callback that waits for viser to send its flushed answer before its scene work against one
+that goes on (``Foreground.send_first``, ``send_first_ab``); with ``--ab-what
+switch_interval``, the
 server's interpreter switch interval at 1 ms against the one it had (5 ms unless
 ``--switch-interval-s``; ``switch_interval_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
@@ -83,7 +87,9 @@ from ambit_lab.viz.workbench import survivors
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
 #: the levers ``--ab-what`` turns on and off
-AbWhat = Literal["answers_first", "heartbeat", "loop_idle", "reuse_editors", "switch_interval"]
+AbWhat = Literal[
+    "answers_first", "heartbeat", "loop_idle", "reuse_editors", "send_first", "switch_interval"
+]
 
 OUT = {
     "browser": RESULTS / "app" / "bench_load.json",
@@ -565,7 +571,8 @@ class Alternation:
 def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (off by default), a heartbeat thread (off by default), the constraint fields
-    kept for reuse, or a 1 ms switch interval (off by default: the interval the server had)."""
+    kept for reuse, the answer sent before the callback goes on, or a 1 ms switch interval
+    (off by default: the interval the server had)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         if wb.loops is None:
             raise SystemExit("--ab-what loop_idle needs closed-loop worker processes")
@@ -587,6 +594,8 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
                 tab.gui.reuse_editors = on
 
         return Alternation(reuse, period_s)
+    if what == "send_first":  # a callback lets the loop send its flushed answer, or goes on
+        return Alternation(lambda on: setattr(wb.foreground, "send_first", on), period_s)
     if what == "heartbeat":
         beat = Heartbeat()
         return Alternation(lambda on: setattr(beat, "on", on), period_s, default_on=False)

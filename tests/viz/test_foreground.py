@@ -1,16 +1,19 @@
 """The answers-first gate: background work waits while any tab answers and for the grace
 after, never longer than its bound; the tabs' workers pass it (a painter before its atomic
-batch, not inside it)."""
+batch, not inside it); a callback lets viser's loop send its flushed answer before it goes
+on, within a bound, and never blocks the loop itself."""
 
 from __future__ import annotations
 
+import asyncio
 import threading
 import time
 
 import pytest
 import viser
 
-from ambit_lab.viz.workbench.foreground import Foreground
+from ambit_lab.viz.workbench import foreground
+from ambit_lab.viz.workbench.foreground import LOOP_TURNS, SEND_WAIT_S, Foreground
 from ambit_lab.viz.workbench.worker import KeyedWorker, ScenePainter
 
 
@@ -122,3 +125,58 @@ def test_a_painter_passes_the_gate_before_its_atomic_batch(server: viser.ViserSe
     assert p.wait_idle(5.0)
     assert calls[0] == "gate" and sorted(calls[1:]) == ["a", "b", "c"]
     p.close()
+
+
+def _turns(loop: asyncio.AbstractEventLoop) -> list[int]:
+    """A counter of the loop's turns from now on (one increment per turn, as long as it runs)."""
+    count = [0]
+
+    def tick() -> None:
+        count[0] += 1
+        if count[0] < 1000:
+            loop.call_soon(tick)
+
+    loop.call_soon_threadsafe(tick)
+    return count
+
+
+def test_let_send_waits_for_the_loops_turns(server: viser.ViserServer) -> None:
+    """After a flush, a callback's thread blocks until viser's loop has turned LOOP_TURNS times
+    (in which it sends the flushed window), not before."""
+    loop = server.get_event_loop()
+    count = _turns(loop)
+    Foreground(loop=loop).let_send()
+    assert count[0] >= LOOP_TURNS - 1, count  # (the counter may start a turn late)
+
+
+def test_let_send_is_bounded_and_never_blocks_the_loop(
+    server: viser.ViserServer, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A busy loop holds the callback back at most SEND_WAIT_S; without ``send_first``, or
+    without a loop, it goes on at once; on the loop's own thread (an async callback) it returns
+    at once too: the loop could not turn while it blocked."""
+    loop = server.get_event_loop()
+    gate = Foreground(loop=loop)
+    loop.call_soon_threadsafe(time.sleep, 0.3)  # the loop busy for 0.3 s
+    time.sleep(0.02)
+    t0 = time.monotonic()
+    gate.let_send()
+    assert time.monotonic() - t0 < SEND_WAIT_S + 0.1
+
+    monkeypatch.setattr(foreground, "SEND_WAIT_S", 2.0)  # a wait now shows
+    time.sleep(0.3)
+    loop.call_soon_threadsafe(time.sleep, 0.5)
+    time.sleep(0.02)
+    gate.send_first = False
+    t0 = time.monotonic()
+    gate.let_send()
+    Foreground().let_send()  # no loop
+    assert time.monotonic() - t0 < 0.25
+    gate.send_first = True
+
+    async def on_loop() -> float:
+        t = time.monotonic()
+        gate.let_send()
+        return time.monotonic() - t
+
+    assert asyncio.run_coroutine_threadsafe(on_loop(), loop).result(5.0) < 1.0

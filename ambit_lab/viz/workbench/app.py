@@ -77,7 +77,15 @@ def setup(
         sys.setswitchinterval(cfg.switch_interval_s)
     loops = LoopProcesses(robot.name, cfg.loop_nice) if cfg.closed_loop_processes else None
     wb = Workbench(
-        server, WorkbenchData(robot, data), cfg, loops, Foreground(enabled=cfg.answers_first)
+        server,
+        WorkbenchData(robot, data),
+        cfg,
+        loops,
+        Foreground(
+            enabled=cfg.answers_first,
+            loop=server.get_event_loop(),
+            send_first=cfg.answer_sent_first,
+        ),
     )
     server.gui.configure_theme(control_width="large")
 

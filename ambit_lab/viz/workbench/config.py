@@ -58,6 +58,10 @@ class WorkbenchCfg:
         answers_first: while any tab answers its user (a GUI callback), the background work
             of every tab (scene painters, figures, the tail of a closed loop) waits
             (:mod:`~ambit_lab.viz.workbench.foreground`); False: it competes for the GIL.
+        answer_sent_first: after flushing an answer, a callback waits until viser's event
+            loop has sent it before it goes on to the scene's updates
+            (:meth:`~ambit_lab.viz.workbench.foreground.Foreground.let_send`); False: that
+            work competes with the send for the GIL.
         gc_freeze: the objects alive once the data is loaded, and once each tab is made, are
             moved to the collector's permanent generation
             (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
@@ -78,6 +82,7 @@ class WorkbenchCfg:
     loop_nice: int = WORKER_NICE
     switch_interval_s: float | None = None
     answers_first: bool = True
+    answer_sent_first: bool = True
     gc_freeze: bool = True
 
 

@@ -97,6 +97,7 @@ class CoordsPanel:
         self._oracle_points: tuple[int, Points] | None = None
         self._sample_points: tuple[int, Points | None] | None = None
         self._labels: tuple[str, ...] = ()
+        self._fan_lines: tuple[tuple[str, ...], np.ndarray] = ((), np.zeros((0, 0, 8)))
         self.last_lines: tuple[CoordLines, CoordLines | None] | None = None  # (oracle, samples)
         g = api.gui
         with g.add_folder("Strategy coordinates"):
@@ -125,14 +126,18 @@ class CoordsPanel:
         fan = st.fan
         if fan is None:
             return
-        labels = tuple(fan.label(k) for k in range(len(fan)))
+        if fan is not self._fan:  # its labels and coordinates (K, N, 8), once per fan
+            self._fan, self._fans = fan, self._fans + 1
+            labels = tuple(fan.label(k) for k in range(len(fan)))
+            self._fan_lines = (labels, np.stack([s.z_dev for s in fan.strategies]))
+        labels, z_dev = self._fan_lines
         self._show_picker(labels, st.selected)
         valid = fan.valid[:, tolerance_index(st.tolerance)]
         mask = st.mask.copy() if len(st.mask) == len(fan) else np.ones(len(fan), dtype=bool)
         rgb, opacity = fan_styles(valid, mask, st.selected)
         oracle = CoordLines(
             t_s=fan.strategies[0].t_s,
-            z_dev=np.stack([s.z_dev for s in fan.strategies]),
+            z_dev=z_dev,
             labels=labels,
             style=CurveStyle(rgb, opacity, ~mask, _one_hot(len(fan), st.selected)),
         )
@@ -151,8 +156,6 @@ class CoordsPanel:
                 labels=tuple(f"sample {i}" for i in range(r.n_samples)),
                 style=CurveStyle(s_rgb, s_opacity, ~feasible, _one_hot(r.n_samples, chosen)),
             )
-        if fan is not self._fan:
-            self._fan, self._fans = fan, self._fans + 1
         key = (self._fans, 0 if sp.result is None else sp.result.run)
         if key != self._key:
             self._key = key

@@ -18,10 +18,18 @@ is delayed, never starved). A tab's own answers do not hold back its own work: t
 what the answer started (a "Sample" click's draw), and its user waits for it too. A wait must
 never be made while holding a tab's lock or inside a client's ``atomic()`` block: the answer
 may need either.
+
+An answer is flushed, but viser's event loop sends it, and it needs the GIL for that: the work
+a callback does after its flush (the scene's updates, the coordinate plot's data: 1-3 ms of
+Python) held the loop off, and one tab's edit reached its user process 0.7-1.1 ms after the
+flush (median of 30, measured across processes on one clock by timestamping the window viser
+encodes). So the callback lets it go first (:meth:`Foreground.let_send`: it blocks, the GIL
+released, for :data:`LOOP_TURNS` turns of the loop, which encode and send the flushed window).
 """
 
 from __future__ import annotations
 
+import asyncio
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -30,6 +38,11 @@ from dataclasses import dataclass
 
 GRACE_S = 0.015  # background work waits this long after the last answer ended [s]
 MAX_WAIT_S = 0.25  # and never longer than this at one checkpoint [s]
+#: Turns of viser's event loop from a flush until its window is on the socket: the flush
+#: event is set, its waiter task wakes, ``asyncio.wait`` completes, the window generator
+#: yields and the producer encodes and sends it (one turn each; two to spare).
+LOOP_TURNS = 6
+SEND_WAIT_S = 0.003  # :meth:`Foreground.let_send` never blocks longer than this [s]
 
 
 _ANYONE = -1  # the owner of answers made without one
@@ -58,16 +71,27 @@ class Foreground:
         enabled: False: :meth:`wait` returns at once (background work competes with answers).
         grace_s: background work waits this long after the last answer ended [s].
         max_wait_s: the longest one :meth:`wait` blocks [s].
+        loop: the server's event loop (``ViserServer.get_event_loop()``), for
+            :meth:`let_send`; None: it returns at once.
+        send_first: False: :meth:`let_send` returns at once (the work after a flush competes
+            with its send).
     """
 
     def __init__(
-        self, enabled: bool = True, grace_s: float = GRACE_S, max_wait_s: float = MAX_WAIT_S
+        self,
+        enabled: bool = True,
+        grace_s: float = GRACE_S,
+        max_wait_s: float = MAX_WAIT_S,
+        loop: asyncio.AbstractEventLoop | None = None,
+        send_first: bool = True,
     ) -> None:
         if grace_s < 0 or max_wait_s < 0:
             raise ValueError(
                 f"grace_s and max_wait_s are durations >= 0 [s], got {grace_s} and {max_wait_s}"
             )
         self.enabled = enabled
+        self.loop = loop
+        self.send_first = send_first
         self.grace_s = grace_s
         self.max_wait_s = max_wait_s
         self.stats = ForegroundStats()
@@ -114,6 +138,33 @@ class Foreground:
                     self._until[me] = now + self.grace_s
                     self._cv.notify_all()
 
+    def let_send(self) -> None:
+        """After a flush, on a callback's thread: block (the GIL released) until the event loop
+        has had :data:`LOOP_TURNS` turns, in which it sends the flushed window, at most
+        :data:`SEND_WAIT_S`. Returns at once without a loop, with ``send_first`` False, or on
+        the loop's own thread."""
+        loop = self.loop
+        if loop is None or not self.send_first or loop.is_closed():
+            return
+        try:
+            asyncio.get_running_loop()
+            return  # on a loop's thread: it could not turn while this blocks
+        except RuntimeError:
+            pass
+        turned = threading.Event()
+
+        def turn(left: int) -> None:
+            if left == 0:
+                turned.set()
+            else:
+                loop.call_soon(turn, left - 1)
+
+        try:
+            loop.call_soon_threadsafe(turn, LOOP_TURNS)
+        except RuntimeError:  # the loop closed meanwhile
+            return
+        turned.wait(SEND_WAIT_S)
+
     def wait(self, owner: object = None) -> float:
         """A checkpoint of ``owner``'s background work: block while another owner answers or
         its grace lasts (at most ``max_wait_s``; an owner's own answers do not hold back its
@@ -142,4 +193,4 @@ class Foreground:
         return waited
 
 
-__all__ = ["GRACE_S", "MAX_WAIT_S", "Foreground", "ForegroundStats"]
+__all__ = ["GRACE_S", "LOOP_TURNS", "MAX_WAIT_S", "SEND_WAIT_S", "Foreground", "ForegroundStats"]

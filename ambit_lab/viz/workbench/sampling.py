@@ -23,6 +23,7 @@ from ambit_lab.control.hands import HandReferences, hand_references
 from ambit_lab.learn.sampler import Sampler
 from ambit_lab.model import Robot
 from ambit_lab.planner import ConstraintSet, Selection, Selector, SelectorCfg, body_samples
+from ambit_lab.planner.samples import BodySamples
 from ambit_lab.planner.selector import Candidates
 from ambit_lab.planner.verify import Verifier
 from ambit_lab.tasks import Task
@@ -38,7 +39,9 @@ class SampleResult:
         run: the tab's draw number (1, 2, ...); seed, k, ckpt: how it was drawn.
         task_id: the task it was drawn for.
         candidates: the K anchored samples over the window [0, T].
-        p_world_pelvis: (K, N, 3) their pelvis curves [m], for drawing.
+        samples: their body samples, stacked once (:func:`~ambit_lab.planner.body_samples`):
+            the live filter checks them without restacking, as :class:`~ambit_lab.planner.fan.
+            Fan` does the oracle's.
         sample_ms: wall time of the draw [ms] (made ahead of the click when it was).
         selection: the selector's stages (None until :meth:`SamplePlanner.select` ran).
     """
@@ -49,13 +52,18 @@ class SampleResult:
     ckpt: str
     task_id: str
     candidates: Candidates
-    p_world_pelvis: np.ndarray
+    samples: BodySamples
     sample_ms: float
     selection: Selection | None = None
 
     @property
     def n_samples(self) -> int:
         return len(self.candidates)
+
+    @property
+    def p_world_pelvis(self) -> np.ndarray:
+        """The samples' pelvis curves (K, N, 3) [m], for drawing."""
+        return self.samples.p_world_pelvis
 
     def stages(self) -> dict[str, Any]:
         """The stages as data: counts, timings [ms], the cost of each survivor, the verdict of
@@ -150,7 +158,6 @@ class SamplePlanner:
     def _draw(self, task: Task, ckpt: str, k: int, seed: int, run: int) -> SampleResult:
         t0 = time.perf_counter()
         cands = self.selector(ckpt, k).candidates(task, 0.0, self.robot.q_home, None, seed)
-        p = body_samples(cands.strategies).p_world_pelvis
         return SampleResult(
             run=run,
             seed=seed,
@@ -158,7 +165,7 @@ class SamplePlanner:
             ckpt=ckpt,
             task_id=task.task_id,
             candidates=cands,
-            p_world_pelvis=p,
+            samples=body_samples(cands.strategies),
             sample_ms=1e3 * (time.perf_counter() - t0),
         )
 
@@ -195,7 +202,7 @@ def feasible_samples(result: SampleResult | None, constraints: ConstraintSet) ->
         return np.zeros(0, dtype=bool)
     if not len(constraints):
         return np.ones(result.n_samples, dtype=bool)
-    return constraints.filter(result.candidates.strategies)
+    return constraints.check_samples(*result.samples)
 
 
 __all__ = ["CONTROL_DT_S", "SamplePlanner", "SampleResult", "feasible_samples"]

@@ -78,7 +78,11 @@ class Tab:
         self.cfg = cfg or WorkbenchCfg()
         self.loops = loops  # the server's closed-loop worker processes (None: on the job thread)
         # the server's gate: any tab's answer first, then this tab's background work
-        self.foreground = foreground or Foreground(enabled=self.cfg.answers_first)
+        self.foreground = foreground or Foreground(
+            enabled=self.cfg.answers_first,
+            loop=api.get_event_loop() if isinstance(api, viser.ViserServer) else None,
+            send_first=self.cfg.answer_sent_first,
+        )
         gate = self.wait_for_answers
         self.lock = threading.RLock()
         self.closed = False
@@ -133,6 +137,12 @@ class Tab:
                 action(*args)
 
         return answer
+
+    def send(self) -> None:
+        """Flush this tab's messages (an answer) and let viser's event loop send them before
+        this thread goes on (:meth:`~ambit_lab.viz.workbench.foreground.Foreground.let_send`)."""
+        self.api.flush()
+        self.foreground.let_send()
 
     def wait_for_answers(self) -> float:
         """A checkpoint of this tab's background work: wait while other tabs answer (see
@@ -385,7 +395,7 @@ class Tab:
         else:
             self.gui.show_constraints(st)  # values of the fields (a dragged box's centre), counts
         self.gui.show_samples(st)
-        self.api.flush()  # the answer ("survive: N") leaves before the scene work
+        self.send()  # the answer ("survive: N") leaves before the scene work
         self.scene.show_constraints(list(zip(labels, cs, strict=True)), self.data.q_home[:3])
         self._style_fan()
         if st.sample.result is not None:
@@ -417,7 +427,7 @@ class Tab:
     def _answer_counts(self) -> None:
         self.gui.show_counts(self.state)
         self.gui.show_samples(self.state)
-        self.api.flush()
+        self.send()
         self._style_fan()
 
     def _style_fan(self) -> None:
@@ -549,7 +559,7 @@ class Tab:
             sp.busy = self.jobs.pending("select")
             sp.feasible = self._feasible(selected, cs)
             self.gui.show_samples(st)
-            self.api.flush()
+            self.send()
             self._style_samples()
             self.coords.refresh(st)
 
@@ -758,7 +768,7 @@ class Tab:
             self.gui.show_execution(
                 "authored task: no oracle fan, no execution", empty_figure() if shown else None
             )
-            self.api.flush()
+            self.send()
             self.scene.show_task(self.data.hand_targets(task))
             self.scene.clear_fan()
             self.scene.show_samples(None)
