@@ -10,6 +10,7 @@ render on their own machine, not on the server's cores.
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
 from collections.abc import Callable
@@ -21,11 +22,18 @@ import zstandard
 from ambit_lab.viz.headless_client import HeadlessClient
 
 _HEADER = 16  # [bytes] decompressed and compressed sizes, little-endian uint64 each
+STAMPS_KEPT = 64  # windows whose send and arrival times a client keeps
 
 
 def decode_window(raw: bytes) -> list[dict[str, Any]]:
     """The messages of one window as viser's server sends them (16-byte header, zstd-compressed
     msgpack, then raw binary buffers, which are left out: arrays stay placeholders)."""
+    return decode_stamped_window(raw)[0]
+
+
+def decode_stamped_window(raw: bytes) -> tuple[list[dict[str, Any]], float]:
+    """:func:`decode_window`, and the server's ``time.perf_counter()`` when it encoded the
+    window [s] (viser stamps each; one clock with this machine's processes on Linux)."""
     if len(raw) < _HEADER:
         raise ValueError(f"a viser window has a {_HEADER}-byte header; got {len(raw)} bytes")
     n_inner = int.from_bytes(raw[:8], "little")
@@ -33,7 +41,8 @@ def decode_window(raw: bytes) -> list[dict[str, Any]]:
     inner = zstandard.ZstdDecompressor().decompress(
         raw[_HEADER : _HEADER + n_comp], max_output_size=n_inner
     )
-    return list(msgspec.msgpack.decode(inner)["messages"])
+    window = msgspec.msgpack.decode(inner)
+    return list(window["messages"]), float(window["timestampSec"])
 
 
 def plain(markdown: str) -> str:
@@ -50,11 +59,14 @@ class WireClient(HeadlessClient):
             with ``label``, or ``_markdown`` for a markdown), kept current by the server's
             updates.
         windows: windows received so far.
+        stamps: for each window received, (when the server encoded it, when it was decoded
+            here) [s, ``time.perf_counter``]; kept for the last :data:`STAMPS_KEPT` windows.
     """
 
     def __init__(self, port: int, host: str = "127.0.0.1") -> None:
         self.components: dict[str, dict[str, Any]] = {}
         self.windows = 0
+        self.stamps: collections.deque[tuple[float, float]] = collections.deque(maxlen=STAMPS_KEPT)
         self._cv = threading.Condition()
         super().__init__(port, host)
 
@@ -66,7 +78,9 @@ class WireClient(HeadlessClient):
             while True:
                 raw = self.ws.recv()
                 if isinstance(raw, bytes):
-                    self._apply(decode_window(raw))
+                    messages, sent_at = decode_stamped_window(raw)
+                    self.stamps.append((sent_at, time.perf_counter()))  # before its waiters wake
+                    self._apply(messages)
                     self.windows += 1
         except Exception:  # the connection closed
             with self._cv:
@@ -174,4 +188,4 @@ class WireClient(HeadlessClient):
         return 1e3 * (self.wait_for_text(text, timeout_s) - t0)
 
 
-__all__ = ["WireClient", "decode_window", "plain"]
+__all__ = ["STAMPS_KEPT", "WireClient", "decode_stamped_window", "decode_window", "plain"]

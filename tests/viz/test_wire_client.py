@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 import viser
 
-from ambit_lab.viz.wire_client import WireClient, decode_window
+from ambit_lab.viz.wire_client import STAMPS_KEPT, WireClient, decode_window
 
 
 def test_click_and_value_reach_the_server_and_the_answer_arrives(server: viser.ViserServer) -> None:
@@ -41,6 +41,31 @@ def test_click_and_value_reach_the_server_and_the_answer_arrives(server: viser.V
         button.visible = False
         with pytest.raises(TimeoutError, match="never showed"):
             client.wait_for_text("clicks: 2", 0.5)
+    finally:
+        client.close()
+
+
+def test_each_window_is_stamped_when_sent_and_when_it_arrived(server: viser.ViserServer) -> None:
+    """The window holding an answer carries the server's encode time, after the callback had
+    started and before the client decoded it (one clock across threads and processes)."""
+    md = server.gui.add_markdown("clicks: 0")
+    button = server.gui.add_button("Ping")
+    started: list[float] = []
+
+    @button.on_click
+    def _(_: Any) -> None:
+        started.append(time.perf_counter())
+        md.content = "clicks: 1"
+
+    client = WireClient(server.get_port())
+    try:
+        client.wait_for_text("clicks: 0", 30.0)
+        t0 = time.perf_counter()
+        client.click("Ping")
+        shown = client.wait_for_text("clicks: 1", 30.0)
+        sent, arrived = client.stamps[-1]
+        assert t0 < started[0] < sent < arrived <= shown
+        assert len(client.stamps) == min(client.windows, STAMPS_KEPT)
     finally:
         client.close()
 
