@@ -21,10 +21,11 @@ may need either.
 
 An answer is flushed, but viser's event loop sends it, and it needs the GIL for that: the work
 a callback does after its flush (the scene's updates, the coordinate plot's data: 1-3 ms of
-Python) held the loop off, and one tab's edit reached its user process 0.7-1.1 ms after the
-flush (median of 30, measured across processes on one clock by timestamping the window viser
-encodes). So the callback lets it go first (:meth:`Foreground.let_send`: it blocks, the GIL
-released, for :data:`LOOP_TURNS` turns of the loop, which encode and send the flushed window).
+Python) holds the loop off. The window holding a single tab's answer was encoded 1.0-1.6 ms
+after the flush, 0.4-0.7 ms once that work was made shorter (medians of 30,
+``benchmarks/bench_answer_path.py``). So the callback lets it go first
+(:meth:`Foreground.let_send`: it blocks, the GIL released, for :data:`LOOP_TURNS` turns of the
+loop, which encode and send the flushed window): 0.3-0.4 ms.
 """
 
 from __future__ import annotations
