@@ -22,8 +22,14 @@ import numpy as np
 from ambit_lab.control.hands import HandReferences, hand_references
 from ambit_lab.learn.sampler import Sampler
 from ambit_lab.model import Robot
-from ambit_lab.planner import ConstraintSet, Selection, Selector, SelectorCfg, body_samples
-from ambit_lab.planner.samples import BodySamples
+from ambit_lab.planner import (
+    BodySamples,
+    ConstraintSet,
+    Selection,
+    Selector,
+    SelectorCfg,
+    body_samples,
+)
 from ambit_lab.planner.selector import Candidates
 from ambit_lab.planner.verify import Verifier
 from ambit_lab.tasks import Task
@@ -40,8 +46,8 @@ class SampleResult:
         task_id: the task it was drawn for.
         candidates: the K anchored samples over the window [0, T].
         samples: their body samples, stacked once (:func:`~ambit_lab.planner.body_samples`):
-            the live filter checks them without restacking, as :class:`~ambit_lab.planner.fan.
-            Fan` does the oracle's.
+            the live filter checks them without restacking them on every edit, as the
+            oracle's :class:`~ambit_lab.planner.fan.Fan` holds its own.
         sample_ms: wall time of the draw [ms] (made ahead of the click when it was).
         selection: the selector's stages (None until :meth:`SamplePlanner.select` ran).
     """
