@@ -12,7 +12,7 @@ loop send the answer first (``WorkbenchCfg.answer_sent_first``).
 
 from __future__ import annotations
 
-import json
+import json as json_lib
 import multiprocessing as mp
 import statistics
 import time
@@ -74,8 +74,8 @@ def _instrument(marks: list[dict[str, float]]) -> None:
     Tab.send = timed_send  # type: ignore[method-assign]
 
 
-def main(reps: int = 30, send_first: bool = True, json_out: bool = False) -> None:
-    """Print the stages' medians [ms since the click] (``--json-out``: as JSON)."""
+def main(reps: int = 30, send_first: bool = True, json: bool = False) -> None:
+    """Print the stages' medians [ms since the click] (``--json``: as JSON)."""
     marks: list[dict[str, float]] = []
     _instrument(marks)
     with serve_workbench(closed_loop_processes=False, answer_sent_first=send_first) as wb:
@@ -113,8 +113,8 @@ def main(reps: int = 30, send_first: bool = True, json_out: bool = False) -> Non
     ]
     medians = {s: 1e3 * statistics.median(r[s] for r in rows) for s in STAGES}
     res = {"ms_since_click_median": medians, "reps": reps, "send_first": send_first}
-    if json_out:
-        print(json.dumps(res | {"provenance": provenance()}, indent=2))
+    if json:
+        print(json_lib.dumps(res | {"provenance": provenance()}, indent=2))
         return
     print(f"one add, {reps} reps, send first: {send_first} (median ms since the click)")
     for s in STAGES:

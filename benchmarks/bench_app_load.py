@@ -52,9 +52,8 @@ reuse_editors``, a removed constraint's fields kept hidden for the next against 
 (``TabGui.reuse_editors``, ``reuse_editors_ab``); with ``--ab-what send_first``, a
 callback that waits for viser to send its flushed answer before its scene work against one
 that goes on (``Foreground.send_first``, ``send_first_ab``); with ``--ab-what
-switch_interval``, the
-server's interpreter switch interval at 1 ms against the one it had (5 ms unless
-``--switch-interval-s``; ``switch_interval_ab``);
+switch_interval``, the server's interpreter switch interval at 1 ms against the one it had
+(5 ms unless ``--switch-interval-s``; ``switch_interval_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """

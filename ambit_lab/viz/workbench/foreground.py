@@ -145,7 +145,7 @@ class Foreground:
         :data:`SEND_WAIT_S`. Returns at once without a loop, with ``send_first`` False, or on
         the loop's own thread."""
         loop = self.loop
-        if loop is None or not self.send_first or loop.is_closed():
+        if loop is None or not self.send_first:
             return
         try:
             asyncio.get_running_loop()
@@ -162,7 +162,7 @@ class Foreground:
 
         try:
             loop.call_soon_threadsafe(turn, LOOP_TURNS)
-        except RuntimeError:  # the loop closed meanwhile
+        except RuntimeError:  # the loop is closed (the server stopped)
             return
         turned.wait(SEND_WAIT_S)
 
