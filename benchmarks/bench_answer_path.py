@@ -6,8 +6,11 @@ arrival. Printed: the median of each stage's end since the click [ms], over ``re
 clear between them, the tab idle before each), one tab alone, no closed loops.
 
 Run: ``.venv/bin/python benchmarks/bench_answer_path.py [--reps 30] [--no-send-first]
-[--json]``; ``--no-send-first``: the callback goes on after its flush without letting viser's
-loop send the answer first (``WorkbenchCfg.answer_sent_first``).
+[--no-on-loop] [--json]``; ``--no-send-first``: the callback goes on after its flush without
+letting viser's loop send the answer first (``WorkbenchCfg.answer_sent_first``);
+``--no-on-loop``: the click is answered on viser's thread pool, not on its event loop
+(``WorkbenchCfg.answers_on_loop``; on the loop, ``callback_end`` is the answer's end, its
+scene work following on the tab's tail thread).
 """
 
 from __future__ import annotations
@@ -57,7 +60,7 @@ def _instrument(marks: list[dict[str, float]]) -> None:
     from ambit_lab.viz.workbench.gui import TabGui
     from ambit_lab.viz.workbench.tab import Tab
 
-    user, send = TabGui.user, Tab.send
+    user, on_loop, send = TabGui.user, TabGui.answer_on_loop, Tab.send
     now: dict[str, float] = {}
 
     def timed_user(self: TabGui, action: Any) -> None:
@@ -66,19 +69,28 @@ def _instrument(marks: list[dict[str, float]]) -> None:
         user(self, action)
         marks.append(dict(now, callback_end=time.perf_counter()))
 
+    def timed_on_loop(self: TabGui, action: Any) -> bool:
+        now.clear()
+        now["callback"] = time.perf_counter()
+        if ran := on_loop(self, action):
+            marks.append(dict(now, callback_end=time.perf_counter()))
+        return ran
+
     def timed_send(self: Tab) -> None:
         now.setdefault("flush", time.perf_counter())
         send(self)
 
     TabGui.user = timed_user  # type: ignore[method-assign]
+    TabGui.answer_on_loop = timed_on_loop  # type: ignore[method-assign]
     Tab.send = timed_send  # type: ignore[method-assign]
 
 
-def main(reps: int = 30, send_first: bool = True, json: bool = False) -> None:
+def main(reps: int = 30, send_first: bool = True, on_loop: bool = True, json: bool = False) -> None:
     """Print the stages' medians [ms since the click] (``--json``: as JSON)."""
     marks: list[dict[str, float]] = []
     _instrument(marks)
-    with serve_workbench(closed_loop_processes=False, answer_sent_first=send_first) as wb:
+    cfg = {"answer_sent_first": send_first, "answers_on_loop": on_loop}
+    with serve_workbench(closed_loop_processes=False, **cfg) as wb:
         ctx = mp.get_context("spawn")
         here, there = ctx.Pipe()
         before = set(wb.sessions)
@@ -112,11 +124,11 @@ def main(reps: int = 30, send_first: bool = True, json: bool = False) -> None:
         for (t0, encoded, arrived, shown), m in zip(out, adds, strict=True)
     ]
     medians = {s: 1e3 * statistics.median(r[s] for r in rows) for s in STAGES}
-    res = {"ms_since_click_median": medians, "reps": reps, "send_first": send_first}
+    res = {"ms_since_click_median": medians, "reps": reps, **cfg}
     if json:
         print(json_lib.dumps(res | {"provenance": provenance()}, indent=2))
         return
-    print(f"one add, {reps} reps, send first: {send_first} (median ms since the click)")
+    print(f"one add, {reps} reps, {cfg} (median ms since the click)")
     for s in STAGES:
         print(f"  {s:13s} {medians[s]:6.2f}")
 

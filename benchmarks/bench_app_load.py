@@ -31,8 +31,8 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first]
-[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|reuse_editors|send_first|
-switch_interval]]
+[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
+send_first|switch_interval]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -53,7 +53,9 @@ reuse_editors``, a removed constraint's fields kept hidden for the next against 
 callback that waits for viser to send its flushed answer before its scene work against one
 that goes on (``Foreground.send_first``, ``send_first_ab``); with ``--ab-what
 switch_interval``, the server's interpreter switch interval at 1 ms against the one it had
-(5 ms unless ``--switch-interval-s``; ``switch_interval_ab``);
+(5 ms unless ``--switch-interval-s``; ``switch_interval_ab``); with ``--ab-what on_loop``,
+the quick answers on viser's event loop against on its thread pool (``Foreground.on_loop``,
+``on_loop_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -87,7 +89,13 @@ from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
 #: the levers ``--ab-what`` turns on and off
 AbWhat = Literal[
-    "answers_first", "heartbeat", "loop_idle", "reuse_editors", "send_first", "switch_interval"
+    "answers_first",
+    "heartbeat",
+    "loop_idle",
+    "on_loop",
+    "reuse_editors",
+    "send_first",
+    "switch_interval",
 ]
 
 OUT = {
@@ -595,6 +603,8 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
         return Alternation(reuse, period_s)
     if what == "send_first":  # a callback lets the loop send its flushed answer, or goes on
         return Alternation(lambda on: setattr(wb.foreground, "send_first", on), period_s)
+    if what == "on_loop":  # quick answers on viser's event loop, or on its thread pool
+        return Alternation(lambda on: setattr(wb.foreground, "on_loop", on), period_s)
     if what == "heartbeat":
         beat = Heartbeat()
         return Alternation(lambda on: setattr(beat, "on", on), period_s, default_on=False)

@@ -3,6 +3,7 @@ buttons and fields answer with the library's counts, and two users' tabs keep th
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
 from typing import Any
 
@@ -78,4 +79,54 @@ def test_a_removed_boxs_fields_are_hidden_and_shown_again_for_the_next(workbench
         assert tab.state.constraints.constraints[0].size_m == pytest.approx(bigger)
         assert tab.wait_idle()  # the scene's work sent before the tab closes
     finally:
+        a.close()
+
+
+def test_a_quick_answer_runs_on_the_loop_when_the_tab_is_free(workbench: Any) -> None:
+    """ "Add keep-out box" is answered on viser's event loop (the thread that received the
+    click), and the box's shape follows on the tab's tail thread; while the tab's lock is held
+    the click waits for it on a thread, and with ``on_loop`` off it runs on a thread too."""
+    a, tab = _connect(workbench)
+    where: list[bool] = []  # each add ran on the server's event loop
+    add = tab.add_constraint
+
+    def recorded(c: Any) -> str:
+        try:
+            where.append(asyncio.get_running_loop() is workbench.server.get_event_loop())
+        except RuntimeError:
+            where.append(False)
+        return add(c)
+
+    tab.add_constraint = recorded
+    try:
+        fan, tol = tab.fan, tab.state.tolerance
+        n = survivors(fan, tol, ConstraintSet((default_keep_out_box(fan, tol),)))
+
+        def add_and_clear() -> None:
+            a.click("Add keep-out box")
+            a.wait_for_text(f"constraints (1): survive: {n} valid", 30.0)
+            assert tab.wait_idle()
+            label = tab.state.labels[0]
+            assert tab.scene.box_gizmo(label) is not None  # the tail drew the box
+            a.click("Clear constraints")
+            a.wait_for_text("no constraints: survive:", 30.0)
+            assert tab.wait_idle() and tab.scene.box_gizmo(label) is None
+
+        add_and_clear()
+        assert where == [True]
+
+        with tab.lock:  # the tab busy (its painter, a job): the click waits on a thread
+            a.click("Add keep-out box")
+            with pytest.raises(TimeoutError):
+                a.wait_for_text("constraints (1)", 0.3)
+        a.wait_for_text(f"constraints (1): survive: {n} valid", 30.0)
+        assert where == [True, False] and tab.wait_idle()
+        a.click("Clear constraints")
+        a.wait_for_text("no constraints: survive:", 30.0)
+
+        tab.foreground.on_loop = False
+        add_and_clear()
+        assert where == [True, False, False]
+    finally:
+        tab.foreground.on_loop = True
         a.close()

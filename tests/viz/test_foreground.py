@@ -180,3 +180,30 @@ def test_let_send_is_bounded_and_never_blocks_the_loop(
         return time.monotonic() - t
 
     assert asyncio.run_coroutine_threadsafe(on_loop(), loop).result(5.0) < 1.0
+
+
+def test_after_send_calls_back_on_the_loop_after_its_turns(server: viser.ViserServer) -> None:
+    """On the loop (a quick answer), ``after_send`` calls back there, LOOP_TURNS turns later:
+    after the loop has sent what the answer flushed, not at once."""
+    loop = server.get_event_loop()
+    seen: list[tuple[int, bool]] = []
+    done = threading.Event()
+
+    async def answer() -> None:
+        count = [0]
+
+        def tick() -> None:
+            count[0] += 1
+            if count[0] < 100:
+                loop.call_soon(tick)
+
+        loop.call_soon(tick)  # turns counted from the answer on
+        Foreground.after_send(
+            lambda: (seen.append((count[0], asyncio.get_running_loop() is loop)), done.set())
+        )
+        assert not seen  # not yet: the loop has not turned
+
+    asyncio.run_coroutine_threadsafe(answer(), loop).result(5.0)
+    assert done.wait(5.0)
+    ((turns, on_loop),) = seen
+    assert on_loop and turns >= LOOP_TURNS - 1, seen

@@ -81,11 +81,7 @@ def setup(
         WorkbenchData(robot, data),
         cfg,
         loops,
-        Foreground(
-            enabled=cfg.answers_first,
-            loop=server.get_event_loop(),
-            send_first=cfg.answer_sent_first,
-        ),
+        Foreground.from_cfg(cfg, server.get_event_loop()),
     )
     server.gui.configure_theme(control_width="large")
 

@@ -62,6 +62,9 @@ class WorkbenchCfg:
             loop has sent it before it goes on to the scene's updates
             (:meth:`~ambit_lab.viz.workbench.foreground.Foreground.let_send`); False: that
             work competes with the send for the GIL.
+        answers_on_loop: the quick answers (a constraint's edit, the tolerance) run on viser's
+            event loop when their tab is free, and their scene work on the tab's thread after
+            (:mod:`~ambit_lab.viz.workbench.foreground`); False: on viser's thread pool.
         gc_freeze: the objects alive once the data is loaded, and once each tab is made, are
             moved to the collector's permanent generation
             (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
@@ -83,6 +86,7 @@ class WorkbenchCfg:
     switch_interval_s: float | None = None
     answers_first: bool = True
     answer_sent_first: bool = True
+    answers_on_loop: bool = True
     gc_freeze: bool = True
 
 

@@ -26,6 +26,16 @@ after the flush, 0.4-0.7 ms once that work was made shorter (medians of 30,
 ``benchmarks/bench_answer_path.py``). So the callback lets it go first
 (:meth:`Foreground.let_send`: it blocks, the GIL released, for :data:`LOOP_TURNS` turns of the
 loop, which encode and send the flushed window): 0.3-0.4 ms.
+
+A callback on viser's thread pool starts about 1 ms after its message arrived, and its answer
+passes from its thread to the loop's to be sent: two hand-overs of the interpreter, each a
+thread to wake, which waits for a core under load. The quick answers (a constraint's edit, the
+tolerance) can instead run on the loop itself when their tab is free (``on_loop``;
+:meth:`~ambit_lab.viz.workbench.gui.TabGui.quick`): the thread that received the click answers
+it and sends the answer, and the scene's part of the answer follows on a thread of the tab's
+(:meth:`~ambit_lab.viz.workbench.tab.Tab.after_answer`), handed to it once the loop has sent the
+answer (:meth:`Foreground.after_send`: a thread woken sooner takes the interpreter at the loop's
+first system call and holds it off the send).
 """
 
 from __future__ import annotations
@@ -36,6 +46,10 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ambit_lab.viz.workbench.config import WorkbenchCfg
 
 GRACE_S = 0.015  # background work waits this long after the last answer ended [s]
 MAX_WAIT_S = 0.25  # and never longer than this at one checkpoint [s]
@@ -76,6 +90,8 @@ class Foreground:
             :meth:`let_send`; None: it returns at once.
         send_first: False: :meth:`let_send` returns at once (the work after a flush competes
             with its send).
+        on_loop: quick answers run on the event loop when their tab is free; False: on
+            viser's thread pool, as every other callback.
     """
 
     def __init__(
@@ -85,6 +101,7 @@ class Foreground:
         max_wait_s: float = MAX_WAIT_S,
         loop: asyncio.AbstractEventLoop | None = None,
         send_first: bool = True,
+        on_loop: bool = True,
     ) -> None:
         if grace_s < 0 or max_wait_s < 0:
             raise ValueError(
@@ -93,6 +110,7 @@ class Foreground:
         self.enabled = enabled
         self.loop = loop
         self.send_first = send_first
+        self.on_loop = on_loop
         self.grace_s = grace_s
         self.max_wait_s = max_wait_s
         self.stats = ForegroundStats()
@@ -101,6 +119,16 @@ class Foreground:
         self._cv = threading.Condition()
         self._answering: dict[int, int] = {}  # answers running, per owner (id)
         self._until: dict[int, float] = {}  # when the grace of each owner's last answer ends
+
+    @classmethod
+    def from_cfg(cls, cfg: WorkbenchCfg, loop: asyncio.AbstractEventLoop | None) -> Foreground:
+        """The gate a workbench's config asks for, on the server's ``loop``."""
+        return cls(
+            enabled=cfg.answers_first,
+            loop=loop,
+            send_first=cfg.answer_sent_first,
+            on_loop=cfg.answers_on_loop,
+        )
 
     def __repr__(self) -> str:
         return f"Foreground(enabled={self.enabled}, answering={self._answering}, {self.stats})"
@@ -153,18 +181,18 @@ class Foreground:
         except RuntimeError:
             pass
         turned = threading.Event()
-
-        def turn(left: int) -> None:
-            if left == 0:
-                turned.set()
-            else:
-                loop.call_soon(turn, left - 1)
-
         try:
-            loop.call_soon_threadsafe(turn, LOOP_TURNS)
+            loop.call_soon_threadsafe(_after_turns, loop, LOOP_TURNS, turned.set)
         except RuntimeError:  # the loop is closed (the server stopped)
             return
         turned.wait(SEND_WAIT_S)
+
+    @staticmethod
+    def after_send(fn: Callable[[], None]) -> None:
+        """On the event loop's thread: call ``fn`` there after :data:`LOOP_TURNS` turns of the
+        loop, in which it sends the windows flushed so far."""
+        loop = asyncio.get_running_loop()
+        loop.call_soon(_after_turns, loop, LOOP_TURNS, fn)
 
     def wait(self, owner: object = None) -> float:
         """A checkpoint of ``owner``'s background work: block while another owner answers or
@@ -192,6 +220,14 @@ class Foreground:
         if self.on_wait is not None:
             self.on_wait(p0, time.perf_counter())
         return waited
+
+
+def _after_turns(loop: asyncio.AbstractEventLoop, left: int, fn: Callable[[], None]) -> None:
+    """Call ``fn`` on ``loop`` after ``left`` more turns of it."""
+    if left == 0:
+        fn()
+    else:
+        loop.call_soon(_after_turns, loop, left - 1, fn)
 
 
 __all__ = ["GRACE_S", "LOOP_TURNS", "MAX_WAIT_S", "SEND_WAIT_S", "Foreground", "ForegroundStats"]

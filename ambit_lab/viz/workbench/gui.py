@@ -8,7 +8,9 @@ the tests and users rely on ("Add keep-out box", the "survive: N" line) are kept
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import logging
 import math
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
@@ -26,10 +28,13 @@ from ambit_lab.planner.fan import TOLERANCE_NAMES
 from ambit_lab.tasks import FAMILY_NAMES
 from ambit_lab.viz.plot_cursor import CursorPlot
 from ambit_lab.viz.workbench.closed_loop_gui import ClosedLoopGui, JobGui
+from ambit_lab.viz.workbench.quick import QuickCallback
 from ambit_lab.viz.workbench.state import SPEEDS, TabState
 
 if TYPE_CHECKING:
     from ambit_lab.viz.workbench.tab import Tab
+
+log = logging.getLogger(__name__)
 
 RANDOM_NEW = "random new"
 NO_CANDIDATE = "(none)"
@@ -45,6 +50,12 @@ PAGE_CSS = "<style>.js-plotly-plot { contain: layout paint; will-change: transfo
 def _set(handle: Any, value: Any) -> None:
     """Assign a widget's value (mypy sees the property as read-only)."""
     handle.value = value
+
+
+def _log_failure(done: asyncio.Future[Any]) -> None:
+    """Log the failure of a callback handed to a thread (as viser's own thread pool does)."""
+    if not done.cancelled() and (err := done.exception()) is not None:
+        log.error("workbench: a callback failed", exc_info=err)
 
 
 def _text(md: viser.GuiMarkdownHandle, content: str) -> None:
@@ -81,13 +92,13 @@ class ConstraintFields:
     def write(self, c: Constraint) -> None:
         raise NotImplementedError
 
-    def _changed(self, _: Any = None) -> None:
-        self.gui.user(lambda: self.gui.tab.edit_constraint(self.label, self.read))
+    def _edited(self) -> None:
+        self.gui.tab.edit_constraint(self.label, self.read)
 
     def _remove_button(self) -> None:
         with self.folder:
             button = self.gui.api.gui.add_button("Remove", color="red")
-        button.on_click(lambda _: self.gui.user(lambda: self.gui.tab.remove_constraint(self.label)))
+        button.on_click(self.gui.quick(lambda: self.gui.tab.remove_constraint(self.label)))
 
     def hide(self) -> None:
         """Hide the folder (kept for :meth:`reuse`)."""
@@ -114,7 +125,7 @@ class BoxFields(ConstraintFields):
             self.yaw = g.add_number("yaw [deg]", c.yaw_deg, step=1.0)
         self._remove_button()
         for field in (self.center, self.size, self.yaw):
-            field.on_update(self._changed)
+            field.on_update(gui.quick(self._edited))
 
     def read(self) -> PelvisKeepOutBox:
         return PelvisKeepOutBox(
@@ -136,7 +147,7 @@ class TorsoFields(ConstraintFields):
         with self.folder:
             self.z = gui.api.gui.add_number("z max [m]", c.z_max_m, step=0.001)
         self._remove_button()
-        self.z.on_update(self._changed)
+        self.z.on_update(gui.quick(self._edited))
 
     def read(self) -> TorsoObstacle:
         return TorsoObstacle(z_max_m=self.z.value)
@@ -156,8 +167,8 @@ class WaistFields(ConstraintFields):
             self.lo = g.add_vector2("lo [deg]", _deg(c.lo_rad), step=0.5)  # type: ignore[arg-type]
             self.hi = g.add_vector2("hi [deg]", _deg(c.hi_rad), step=0.5)  # type: ignore[arg-type]
         self._remove_button()
-        self.lo.on_update(self._changed)
-        self.hi.on_update(self._changed)
+        self.lo.on_update(gui.quick(self._edited))
+        self.hi.on_update(gui.quick(self._edited))
 
     def read(self) -> WaistRange:
         return WaistRange(
@@ -181,8 +192,8 @@ class LeanFields(ConstraintFields):
             self.max_deg = g.add_number("max lean [deg]", c.max_deg, min=-89.0, max=89.0, step=0.5)
             self.direction = g.add_vector2("direction xy", c.direction_xy, step=0.1)  # type: ignore[arg-type]
         self._remove_button()
-        self.max_deg.on_update(self._changed)
-        self.direction.on_update(self._changed)
+        self.max_deg.on_update(gui.quick(self._edited))
+        self.direction.on_update(gui.quick(self._edited))
 
     def read(self) -> ForbiddenLean:
         return ForbiddenLean(max_deg=self.max_deg.value, direction_xy=self.direction.value)
@@ -316,11 +327,41 @@ class TabGui:
             if self._quiet_depth == 0:
                 action()
 
-    def _on(self, handle: Any, action: Callable[[], object]) -> None:
-        if hasattr(handle, "on_click"):
-            handle.on_click(lambda _: self.user(action))
-        else:
-            handle.on_update(lambda _: self.user(action))
+    def quick(self, action: Callable[[], object]) -> QuickCallback:
+        """``action`` (a quick answer: a few ms, no wait) as a callback that viser runs on its
+        event loop for a browser's event, which answers there when the tab is free
+        (:meth:`answer_on_loop`) and hands it to a thread otherwise; a value assigned in Python
+        answers at once, on the assigning thread (:mod:`~ambit_lab.viz.workbench.quick`)."""
+
+        async def on_loop() -> None:
+            if not self.answer_on_loop(action):
+                done = asyncio.get_running_loop().run_in_executor(None, self.user, action)
+                done.add_done_callback(_log_failure)
+
+        return QuickCallback(on_loop, lambda: self.user(action))
+
+    def answer_on_loop(self, action: Callable[[], object]) -> bool:
+        """Run a user's ``action`` here, on viser's event loop, if the gate allows it and the
+        tab's lock is free now (what follows the answer goes to the tab's tail thread:
+        :meth:`~ambit_lab.viz.workbench.tab.Tab.after_answer`); False: nothing was run."""
+        tab = self.tab
+        if not tab.foreground.on_loop or not tab.lock.acquire(blocking=False):
+            return False
+        try:
+            with tab.foreground.answering(tab):
+                if self._quiet_depth == 0:
+                    tab.on_loop = True
+                    action()
+        except Exception:  # as viser's thread pool does: logged, the loop goes on
+            log.exception("workbench: a quick answer failed")
+        finally:
+            tab.on_loop = False
+            tab.lock.release()
+        return True
+
+    def _on(self, handle: Any, action: Callable[[], object], *, quick: bool = False) -> None:
+        cb = self.quick(action) if quick else (lambda _: self.user(action))
+        (handle.on_click if hasattr(handle, "on_click") else handle.on_update)(cb)
 
     def _wire(self) -> None:
         tab, forms = self.tab, self.tab.state.forms
@@ -337,7 +378,6 @@ class TabGui:
         form("rrd_file", self.rrd_txt, str)
         self._on(self.generate_btn, lambda: tab.start_job("generate new task", tab.generate_new))
         self._on(self.source_btn, lambda: tab.start_job("load task", tab.load_source))
-        self._on(self.tol_dd, lambda: tab.set_tolerance(self.tol_dd.value))
         self._on(self.candidate_dd, self._candidate_chosen)
         self._on(self.magnify_sl, lambda: tab.set_magnification(float(self.magnify_sl.value)))
         self._on(self.waist_cb, lambda: tab.set_waist_curves(bool(self.waist_cb.value)))
@@ -356,16 +396,20 @@ class TabGui:
         self._on(self.run_btn, lambda: tab.start_job("run anew", lambda: tab.run_anew(b1=False)))
         self._on(self.b1_btn, lambda: tab.start_job("run B1", lambda: tab.run_anew(b1=True)))
         self._on(self.rrd_btn, tab.export_rrd)
-        self._on(self.add_box_btn, lambda: tab.add_constraint(tab.default_box()))
-        self._on(self.add_torso_btn, lambda: tab.add_constraint(tab.default_torso()))
+        # the constraints' edits and the tolerance are quick answers (see ``quick``)
+        self._on(self.tol_dd, lambda: tab.set_tolerance(self.tol_dd.value), quick=True)
+        self._on(self.add_box_btn, lambda: tab.add_constraint(tab.default_box()), quick=True)
+        self._on(self.add_torso_btn, lambda: tab.add_constraint(tab.default_torso()), quick=True)
         self._on(
             self.add_waist_btn,
             lambda: tab.add_constraint(
                 WaistRange(lo_rad=(-math.radians(5),) * 2, hi_rad=(math.radians(5),) * 2)
             ),
+            quick=True,
         )
-        self._on(self.add_lean_btn, lambda: tab.add_constraint(ForbiddenLean(max_deg=3.0)))
-        self._on(self.clear_btn, tab.clear_constraints)
+        lean = ForbiddenLean(max_deg=3.0)
+        self._on(self.add_lean_btn, lambda: tab.add_constraint(lean), quick=True)
+        self._on(self.clear_btn, tab.clear_constraints, quick=True)
         self._on(self.save_btn, tab.save_state)
         self._on(self.load_btn, lambda: tab.load_state())
 

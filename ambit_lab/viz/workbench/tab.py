@@ -4,7 +4,9 @@ and the actions the GUI calls.
 An action writes :attr:`Tab.state` (the source of truth), shows the changed parts in the GUI,
 flushes those messages, then hands the scene its drawing (sent a moment later by the painter,
 so the GUI's answer is not held back by a render frame). Heavy work (sampling and selection)
-runs on the tab's job thread; viser runs callbacks on its thread pool, so every action holds
+runs on the tab's job thread; viser runs callbacks on its thread pool (the quick answers, a
+constraint's edit or the tolerance, on its event loop when the tab is free: their scene work
+then follows on the tab's tail thread, :meth:`Tab.after_answer`), so every action holds
 :attr:`Tab.lock`. The heaviest (a closed loop, a live generation, a run anew) run there as heavy
 jobs (:mod:`~ambit_lab.viz.workbench.jobs`): one at a time, with a progress bar and a Cancel.
 A user's action holds the server's answers-first gate while it answers, and the tab's painter,
@@ -78,14 +80,15 @@ class Tab:
         self.cfg = cfg or WorkbenchCfg()
         self.loops = loops  # the server's closed-loop worker processes (None: on the job thread)
         # the server's gate: any tab's answer first, then this tab's background work
-        self.foreground = foreground or Foreground(
-            enabled=self.cfg.answers_first,
-            loop=api.get_event_loop() if isinstance(api, viser.ViserServer) else None,
-            send_first=self.cfg.answer_sent_first,
+        self.foreground = foreground or Foreground.from_cfg(
+            self.cfg, api.get_event_loop() if isinstance(api, viser.ViserServer) else None
         )
         gate = self.wait_for_answers
         self.lock = threading.RLock()
         self.closed = False
+        self.on_loop = False  # the action running now answers on viser's event loop
+        self.tails = KeyedWorker("tab-answer-tails")  # the scene's part of those answers
+        self._tails_due = 0  # tails the loop has yet to hand to that thread
         rob = data.robot
         self.state = TabState(
             saved=WorkbenchState(
@@ -144,6 +147,27 @@ class Tab:
         self.api.flush()
         self.foreground.let_send()
 
+    def after_answer(self, key: str, fn: Callable[[], None]) -> None:
+        """The part of an answer that follows its flushed GUI (the scene's updates, the plots'
+        restyle): now, or, when the answer runs on viser's event loop (:attr:`on_loop`), on
+        the tab's tail thread, under the tab's lock, as soon as the loop has sent the answer
+        (``fn`` reads the state it then finds; a later answer's ``key`` replaces it)."""
+        if not self.on_loop:
+            fn()
+            return
+
+        def tail() -> None:
+            with self.foreground.answering(self), self.lock:
+                if not self.closed:
+                    fn()
+
+        def hand_over() -> None:  # on the loop, once it has sent the answer
+            self.tails.submit(key, tail)
+            self._tails_due -= 1
+
+        self._tails_due += 1  # (on the loop's thread alone)
+        self.foreground.after_send(hand_over)
+
     def wait_for_answers(self) -> float:
         """A checkpoint of this tab's background work: wait while other tabs answer (see
         :mod:`~ambit_lab.viz.workbench.foreground`); the time waited [s]."""
@@ -156,7 +180,12 @@ class Tab:
     def wait_idle(self, timeout_s: float = 30.0) -> bool:
         """Block until the tab's jobs and scene updates are done (tests, scripts)."""
         deadline = time.monotonic() + timeout_s
-        ok = self.jobs.wait_idle(timeout_s)
+        with self.lock:  # an answer on a thread, answered, may still be handing out its work
+            pass
+        while self._tails_due and time.monotonic() < deadline:  # one on the loop, so may it
+            time.sleep(0.001)
+        ok = self.tails.wait_idle(max(0.0, deadline - time.monotonic()))
+        ok = ok and self.jobs.wait_idle(max(0.0, deadline - time.monotonic()))
         ok = ok and self.plot_jobs.wait_idle(max(0.0, deadline - time.monotonic()))
         return ok and self.scene.painter.wait_idle(max(0.0, deadline - time.monotonic()))
 
@@ -242,7 +271,7 @@ class Tab:
             self.state.saved.tolerance = tolerance
             self._refilter()
             self._answer_counts()
-            self._show_execution()
+            self.after_answer("execution", self._show_execution)
 
     def select(self, k: int) -> None:
         """Select candidate k: highlight its curve, show its stored execution."""
@@ -396,7 +425,14 @@ class Tab:
             self.gui.show_constraints(st)  # values of the fields (a dragged box's centre), counts
         self.gui.show_samples(st)
         self.send()  # the answer ("survive: N") leaves before the scene work
-        self.scene.show_constraints(list(zip(labels, cs, strict=True)), self.data.q_home[:3])
+        self.after_answer("constraints", self._show_constraints)
+
+    def _show_constraints(self) -> None:
+        """The constraints' shapes, the fan's and samples' styles, and a new selection."""
+        st = self.state
+        self.scene.show_constraints(
+            list(zip(st.labels, st.constraints, strict=True)), self.data.q_home[:3]
+        )
         self._style_fan()
         if st.sample.result is not None:
             self.jobs.submit("select", self._reselect)
@@ -428,7 +464,7 @@ class Tab:
         self.gui.show_counts(self.state)
         self.gui.show_samples(self.state)
         self.send()
-        self._style_fan()
+        self.after_answer("style", self._style_fan)
 
     def _style_fan(self) -> None:
         st = self.state
@@ -805,6 +841,7 @@ class Tab:
         self.heavy.cancel()
         self.clock.close()
         self.jobs.close()
+        self.tails.close()
         self.plot_jobs.close()
         self.scene.close()
 
