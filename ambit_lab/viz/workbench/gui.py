@@ -350,12 +350,12 @@ class TabGui:
         try:
             with tab.foreground.answering(tab):
                 if self._quiet_depth == 0:
-                    tab.on_loop = True
+                    tab.answering_on_loop = True
                     action()
         except Exception:  # as viser's thread pool does: logged, the loop goes on
             log.exception("workbench: a quick answer failed")
         finally:
-            tab.on_loop = False
+            tab.answering_on_loop = False
             tab.lock.release()
         return True
 

@@ -86,7 +86,7 @@ class Tab:
         gate = self.wait_for_answers
         self.lock = threading.RLock()
         self.closed = False
-        self.on_loop = False  # the action running now answers on viser's event loop
+        self.answering_on_loop = False  # the action running now runs on viser's event loop
         self.tails = KeyedWorker("tab-answer-tails")  # the scene's part of those answers
         self._tails_due = 0  # tails the loop has yet to hand to that thread
         rob = data.robot
@@ -149,10 +149,11 @@ class Tab:
 
     def after_answer(self, key: str, fn: Callable[[], None]) -> None:
         """The part of an answer that follows its flushed GUI (the scene's updates, the plots'
-        restyle): now, or, when the answer runs on viser's event loop (:attr:`on_loop`), on
-        the tab's tail thread, under the tab's lock, as soon as the loop has sent the answer
-        (``fn`` reads the state it then finds; a later answer's ``key`` replaces it)."""
-        if not self.on_loop:
+        restyle): now, or, when the answer runs on viser's event loop
+        (:attr:`answering_on_loop`), on the tab's tail thread, under the tab's lock, as soon as
+        the loop has sent the answer (``fn`` reads the state it then finds; a later answer's
+        ``key`` replaces it)."""
+        if not self.answering_on_loop:
             fn()
             return
 
