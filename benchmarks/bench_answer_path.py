@@ -19,6 +19,7 @@ import json as json_lib
 import multiprocessing as mp
 import statistics
 import time
+from collections.abc import Callable
 from typing import Any
 
 import tyro
@@ -60,28 +61,28 @@ def _instrument(marks: list[dict[str, float]]) -> None:
     from ambit_lab.viz.workbench.gui import TabGui
     from ambit_lab.viz.workbench.tab import Tab
 
-    user, on_loop, send = TabGui.user, TabGui.answer_on_loop, Tab.send
+    send = Tab.send
     now: dict[str, float] = {}
 
-    def timed_user(self: TabGui, action: Any) -> None:
-        now.clear()
-        now["callback"] = time.perf_counter()
-        user(self, action)
-        marks.append(dict(now, callback_end=time.perf_counter()))
+    def timed(run: Callable[[TabGui, Any], Any]) -> Callable[[TabGui, Any], Any]:
+        """``run`` (a way of answering), timed; an answer on the loop that did not run (the tab
+        busy: it goes to a thread, timed there) leaves no mark."""
 
-    def timed_on_loop(self: TabGui, action: Any) -> bool:
-        now.clear()
-        now["callback"] = time.perf_counter()
-        if ran := on_loop(self, action):
-            marks.append(dict(now, callback_end=time.perf_counter()))
-        return ran
+        def timed_run(self: TabGui, action: Any) -> Any:
+            now.clear()
+            now["callback"] = time.perf_counter()
+            if (ran := run(self, action)) is not False:
+                marks.append(dict(now, callback_end=time.perf_counter()))
+            return ran
+
+        return timed_run
 
     def timed_send(self: Tab) -> None:
         now.setdefault("flush", time.perf_counter())
         send(self)
 
-    TabGui.user = timed_user  # type: ignore[method-assign]
-    TabGui.answer_on_loop = timed_on_loop  # type: ignore[method-assign]
+    TabGui.user = timed(TabGui.user)  # type: ignore[method-assign,assignment]
+    TabGui.answer_on_loop = timed(TabGui.answer_on_loop)  # type: ignore[method-assign,assignment]
     Tab.send = timed_send  # type: ignore[method-assign]
 
 

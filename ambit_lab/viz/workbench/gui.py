@@ -407,8 +407,9 @@ class TabGui:
             ),
             quick=True,
         )
-        lean = ForbiddenLean(max_deg=3.0)
-        self._on(self.add_lean_btn, lambda: tab.add_constraint(lean), quick=True)
+        self._on(
+            self.add_lean_btn, lambda: tab.add_constraint(ForbiddenLean(max_deg=3.0)), quick=True
+        )
         self._on(self.clear_btn, tab.clear_constraints, quick=True)
         self._on(self.save_btn, tab.save_state)
         self._on(self.load_btn, lambda: tab.load_state())

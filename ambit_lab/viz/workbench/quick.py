@@ -53,7 +53,7 @@ class QuickCallback:
         return f"QuickCallback({self.__name__!r})"
 
     def __call__(self, event: Any) -> Any:  # the coroutine, or None (viser types it as one)
-        if getattr(event, "client_id", None) is None:  # assigned in Python: here, now
+        if event.client_id is None:  # assigned in Python: here, now
             self.now()
             return None
         return self.on_loop()
