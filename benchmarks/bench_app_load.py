@@ -31,8 +31,8 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first]
-[--ab-period-s S [--ab-what answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
-send_first|switch_interval]]
+[--ab-period-s S [--ab-what affinity|answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
+send_first|slice|switch_interval]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -55,7 +55,11 @@ that goes on (``Foreground.send_first``, ``send_first_ab``); with ``--ab-what
 switch_interval``, the server's interpreter switch interval at 1 ms against the one it had
 (5 ms unless ``--switch-interval-s``; ``switch_interval_ab``); with ``--ab-what on_loop``,
 the quick answers on viser's event loop against on its thread pool (``Foreground.on_loop``,
-``on_loop_ab``);
+``on_loop_ab``); with ``--ab-what slice``, the server's threads asking the scheduler for a
+0.1 ms slice and the workers' for 100 ms (EEVDF, Linux 6.12+: a waking thread with the shorter
+slice preempts at once; ``sched_slice.py``) against the default slice (``slice_ab``); with
+``--ab-what affinity``, the closed-loop workers pinned to the last core against free on all
+(``affinity_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -78,6 +82,7 @@ import numpy as np
 import tyro
 import wire_users
 from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
+from sched_slice import set_process_slice, slice_s, threads_of
 from scipy.stats import fisher_exact
 
 from ambit_lab.planner import ConstraintSet
@@ -87,6 +92,9 @@ from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text
 from ambit_lab.viz.workbench import survivors
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
+#: ``--ab-what slice``: the server's threads', the workers' and the default slice [s]
+SLICE_SERVER_S, SLICE_WORKER_S, SLICE_DEFAULT_S = 1e-4, 0.1, slice_s()
+
 #: the levers ``--ab-what`` turns on and off
 AbWhat = Literal[
     "answers_first",
@@ -95,6 +103,8 @@ AbWhat = Literal[
     "on_loop",
     "reuse_editors",
     "send_first",
+    "affinity",
+    "slice",
     "switch_interval",
 ]
 
@@ -578,8 +588,9 @@ class Alternation:
 def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (off by default), a heartbeat thread (off by default), the constraint fields
-    kept for reuse, the answer sent before the callback goes on, or a 1 ms switch interval
-    (off by default: the interval the server had)."""
+    kept for reuse, the answer sent before the callback goes on, a 1 ms switch interval (off
+    by default: the interval the server had), short slices for the server and long ones for the
+    workers, or the workers pinned to one core (both off by default)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         if wb.loops is None:
             raise SystemExit("--ab-what loop_idle needs closed-loop worker processes")
@@ -591,6 +602,31 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
                 os.sched_setscheduler(pid, pol, os.sched_param(0))
 
         return Alternation(policy, period_s, default_on=False)
+    if what == "slice":  # the server's threads on a short slice, the workers' on a long one
+        workers = [] if wb.loops is None else [w.proc.pid for w in wb.loops._all]
+        if not set_process_slice(SLICE_DEFAULT_S, os.getpid()):
+            raise SystemExit("--ab-what slice needs Linux 6.12+ (sched_setattr with a slice)")
+
+        def slices(on: bool) -> None:
+            set_process_slice(SLICE_SERVER_S if on else SLICE_DEFAULT_S, os.getpid())
+            for pid in workers:
+                set_process_slice(SLICE_WORKER_S if on else SLICE_DEFAULT_S, pid)
+
+        return Alternation(slices, period_s, default_on=False)
+    if what == "affinity":  # the workers pinned to the last core, or free on all of them
+        if wb.loops is None:
+            raise SystemExit("--ab-what affinity needs closed-loop worker processes")
+        cores = sorted(os.sched_getaffinity(0))
+        if len(cores) < 2:
+            raise SystemExit(f"--ab-what affinity needs two cores or more, this has {cores}")
+        workers = [w.proc.pid for w in wb.loops._all]
+
+        def pin(on: bool) -> None:
+            for pid in workers:
+                for tid in threads_of(pid):
+                    os.sched_setaffinity(tid, cores[-1:] if on else cores)
+
+        return Alternation(pin, period_s, default_on=False)
     if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or as it was
         was = sys.getswitchinterval()
         return Alternation(lambda on: sys.setswitchinterval(1e-3 if on else was), period_s, False)
