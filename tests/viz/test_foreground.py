@@ -198,9 +198,12 @@ def test_after_send_calls_back_on_the_loop_after_its_turns(server: viser.ViserSe
                 loop.call_soon(tick)
 
         loop.call_soon(tick)  # turns counted from the answer on
-        Foreground.after_send(
-            lambda: (seen.append((count[0], asyncio.get_running_loop() is loop)), done.set())
-        )
+
+        def after() -> None:
+            seen.append((count[0], asyncio.get_running_loop() is loop))
+            done.set()
+
+        Foreground.after_send(after)
         assert not seen  # not yet: the loop has not turned
 
     asyncio.run_coroutine_threadsafe(answer(), loop).result(5.0)

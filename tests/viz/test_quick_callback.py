@@ -32,7 +32,9 @@ def test_a_click_answers_on_the_loop_and_an_assignment_at_once(server: viser.Vis
 
     button.on_click(QuickCallback(on_loop, lambda: answer("now")))
 
-    button.value = True  # assigned in Python: answered before the assignment returns
+    # assigned in Python (viser's stubs call a button's value read-only; its setter runs):
+    # answered before the assignment returns
+    button.value = True  # type: ignore[misc]
     assert runs == [("now", False)] and md.content == "clicks: 1"
 
     client = WireClient(server.get_port())
