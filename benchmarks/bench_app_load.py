@@ -82,7 +82,7 @@ import numpy as np
 import tyro
 import wire_users
 from bench_app_browser import VIEWPORT, median, open_tab, serve_workbench, time_edits, two_sizes
-from sched_slice import set_process_slice, slice_s, threads_of
+from sched_slice import set_process_slice, set_slice, slice_s, threads_of
 from scipy.stats import fisher_exact
 
 from ambit_lab.planner import ConstraintSet
@@ -92,8 +92,8 @@ from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text
 from ambit_lab.viz.workbench import survivors
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
-#: ``--ab-what slice``: the server's threads', the workers' and the default slice [s]
-SLICE_SERVER_S, SLICE_WORKER_S, SLICE_DEFAULT_S = 1e-4, 0.1, slice_s()
+#: ``--ab-what slice``: the server's threads' and the workers' slice [s]
+SLICE_SERVER_S, SLICE_WORKER_S = 1e-4, 0.1
 
 #: the levers ``--ab-what`` turns on and off
 AbWhat = Literal[
@@ -585,6 +585,30 @@ class Alternation:
         }
 
 
+def _worker_pids(wb: Any, what: AbWhat, required: bool = True) -> list[int]:
+    """The process ids of the server's closed-loop workers (``--ab-what what`` needs them
+    unless not ``required``: then none without workers)."""
+    if wb.loops is None:
+        if required:
+            raise SystemExit(f"--ab-what {what} needs closed-loop worker processes")
+        return []
+    return [w.proc.pid for w in wb.loops._all]
+
+
+def _default_slice_s() -> float:
+    """The slice this thread runs with [s], once a short one asked for has been read back
+    (else ``--ab-what slice`` cannot work here: ``SystemExit`` with the reason)."""
+    try:
+        default = slice_s()
+    except OSError as err:
+        raise SystemExit(f"--ab-what slice needs sched_getattr: {err}") from err
+    took = set_slice(SLICE_SERVER_S) and abs(slice_s() - SLICE_SERVER_S) < 1e-9
+    set_slice(default)
+    if not took:
+        raise SystemExit("--ab-what slice needs Linux 6.12+ (a fair thread's slice set)")
+    return default
+
+
 def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (off by default), a heartbeat thread (off by default), the constraint fields
@@ -592,9 +616,7 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
     by default: the interval the server had), short slices for the server and long ones for the
     workers, or the workers pinned to one core (both off by default)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
-        if wb.loops is None:
-            raise SystemExit("--ab-what loop_idle needs closed-loop worker processes")
-        pids = [w.proc.pid for w in wb.loops._all]
+        pids = _worker_pids(wb, what)
 
         def policy(on: bool) -> None:
             for pid in pids:
@@ -603,23 +625,20 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
 
         return Alternation(policy, period_s, default_on=False)
     if what == "slice":  # the server's threads on a short slice, the workers' on a long one
-        workers = [] if wb.loops is None else [w.proc.pid for w in wb.loops._all]
-        if not set_process_slice(SLICE_DEFAULT_S, os.getpid()):
-            raise SystemExit("--ab-what slice needs Linux 6.12+ (sched_setattr with a slice)")
+        workers = _worker_pids(wb, what, required=False)
+        default = _default_slice_s()
 
         def slices(on: bool) -> None:
-            set_process_slice(SLICE_SERVER_S if on else SLICE_DEFAULT_S, os.getpid())
+            set_process_slice(SLICE_SERVER_S if on else default, os.getpid())
             for pid in workers:
-                set_process_slice(SLICE_WORKER_S if on else SLICE_DEFAULT_S, pid)
+                set_process_slice(SLICE_WORKER_S if on else default, pid)
 
         return Alternation(slices, period_s, default_on=False)
     if what == "affinity":  # the workers pinned to the last core, or free on all of them
-        if wb.loops is None:
-            raise SystemExit("--ab-what affinity needs closed-loop worker processes")
+        workers = _worker_pids(wb, what)
         cores = sorted(os.sched_getaffinity(0))
         if len(cores) < 2:
             raise SystemExit(f"--ab-what affinity needs two cores or more, this has {cores}")
-        workers = [w.proc.pid for w in wb.loops._all]
 
         def pin(on: bool) -> None:
             for pid in workers:

@@ -17,6 +17,7 @@ leaves the slice alone and :func:`slice_s` reads back the default.
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import platform
 from pathlib import Path
@@ -42,13 +43,18 @@ class _SchedAttr(ctypes.Structure):
     ]
 
 
+@functools.cache
+def _libc() -> ctypes.CDLL:
+    """The C library (loaded once)."""
+    return ctypes.CDLL(None, use_errno=True)
+
+
 def _syscall(which: int, tid: int, attr: _SchedAttr, *extra: int) -> None:
     """Call ``sched_setattr`` (0) or ``sched_getattr`` (1) for ``tid``; raise ``OSError``."""
     numbers = _SYSCALLS.get(platform.machine())
     if numbers is None:
         raise OSError(f"sched_setattr: no system-call number for {platform.machine()!r}")
-    libc = ctypes.CDLL(None, use_errno=True)
-    if libc.syscall(numbers[which], tid, ctypes.byref(attr), *extra) != 0:
+    if _libc().syscall(numbers[which], tid, ctypes.byref(attr), *extra) != 0:
         err = ctypes.get_errno()
         raise OSError(err, f"{('sched_setattr', 'sched_getattr')[which]}: {os.strerror(err)}")
 
