@@ -1,9 +1,10 @@
 """Where one edit's answer time goes, across processes on one clock (``time.perf_counter``,
 CLOCK_MONOTONIC on Linux): a user process (a :class:`~ambit_lab.viz.wire_client.WireClient`)
 clicks "Add keep-out box" and waits for "constraints (1)"; the server times its callback
-(start, flush of the answer, end); viser stamps the window it encodes, and the client times its
-arrival. Printed: the median of each stage's end since the click [ms], over ``reps`` adds (a
-clear between them, the tab idle before each), one tab alone, no closed loops.
+(start, flush of the answer, end); viser stamps the window it encodes, the kernel stamps its
+arrival on the client's socket, and the client times when its threads have read it. Printed:
+the median of each stage's end since the click [ms], over ``reps`` adds (a clear between
+them, the tab idle before each), one tab alone, no closed loops.
 
 Run: ``.venv/bin/python benchmarks/bench_answer_path.py [--reps 30] [--no-send-first]
 [--no-on-loop] [--json]``; ``--no-send-first``: the callback goes on after its flush without
@@ -28,11 +29,12 @@ from bench_app_browser import serve_workbench
 from ambit_lab.provenance import provenance
 
 EPISODE = 18  # traversal: the browser tests' episode
-STAGES = ("callback", "flush", "encoded", "arrived", "shown", "callback_end")
+STAGES = ("callback", "flush", "encoded", "on_socket", "arrived", "shown", "callback_end")
 
 
 def _user(port: int, conn: Any, reps: int) -> None:
-    """The user process: ``reps`` adds (and clears); (click, encoded, arrived, shown) [s]."""
+    """The user process: ``reps`` adds (and clears); (click, encoded, on the socket, arrived,
+    shown) [s]."""
     from ambit_lab.viz.wire_client import WireClient
 
     c = WireClient(port)
@@ -44,8 +46,8 @@ def _user(port: int, conn: Any, reps: int) -> None:
         t0 = time.perf_counter()
         c.click("Add keep-out box")
         shown = c.wait_for_text("constraints (1)", 10.0)
-        encoded, arrived = c.stamps[-1]  # the window that held it
-        out.append((t0, encoded, arrived, shown))
+        encoded, on_socket, arrived = c.stamps[-1]  # the window that held it
+        out.append((t0, encoded, on_socket, arrived, shown))
         conn.send("added")
         conn.recv()  # the tab idle again
         c.click("Clear constraints")
@@ -118,11 +120,12 @@ def main(reps: int = 30, send_first: bool = True, on_loop: bool = True, json: bo
             "callback": m["callback"] - t0,
             "flush": m["flush"] - t0,
             "encoded": encoded - t0,
+            "on_socket": (on_socket or float("nan")) - t0,
             "arrived": arrived - t0,
             "shown": shown - t0,
             "callback_end": m["callback_end"] - t0,
         }
-        for (t0, encoded, arrived, shown), m in zip(out, adds, strict=True)
+        for (t0, encoded, on_socket, arrived, shown), m in zip(out, adds, strict=True)
     ]
     medians = {s: 1e3 * statistics.median(r[s] for r in rows) for s in STAGES}
     res = {"ms_since_click_median": medians, "reps": reps, **cfg}

@@ -114,6 +114,8 @@ OUT = {
 }
 EDITOR_EPISODES = (18, 7, 11, 16, 19)  # one demo episode per editing tab (fans valid at mild)
 EDITS = ("add_box", "edit_box")
+#: the times of an edit until its answer was on the user's socket: ``e + ON_SOCKET`` [ms]
+ON_SOCKET = "_on_socket"
 #: Under load a page may take long to answer: waits give up after this long [s] (an answer that
 #: slow is still a result, the bar's failure, not the benchmark's).
 TIMEOUT_S = 300.0
@@ -474,13 +476,14 @@ def run_wire(
             _pooled([blk[i] for blk in block_results]) for i in range(5)
         ]
         if interleave:  # each load block against the rounds alone around it
+            keys = _timed_keys(_pooled(singles))
             bases = [
-                {e: median(_pooled(singles[b : b + 2])[e]) for e in EDITS} for b in range(blocks)
+                {k: median(_pooled(singles[b : b + 2])[k]) for k in keys} for b in range(blocks)
             ]
             for i, res in enumerate(loaded):
                 res["base_ms"] = {
-                    e: [bases[b][e] for b, blk in enumerate(block_results) for _ in blk[i][e]]
-                    for e in EDITS
+                    k: [bases[b][k] for b, blk in enumerate(block_results) for _ in blk[i][k]]
+                    for k in keys
                 }
         single = _pooled(singles)
         extra: dict[str, Any] = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
@@ -501,12 +504,65 @@ def run_wire(
     return Run(single, loaded, loops, cpu_single, cpu_load, load_s, leaks, extra)
 
 
-def _timed_edits(loaded: list[dict[str, Any]]) -> Iterator[tuple[int, str, int, float, float]]:
+def _stamped(single: dict[str, Any]) -> bool:
+    """Whether the users' kernel stamped every answer's arrival on their sockets (Linux)."""
+    return all(x is not None for e in EDITS for x in single.get(e + ON_SOCKET, [None]))
+
+
+def _timed_keys(single: dict[str, Any]) -> list[str]:
+    """The edits' time series the bar applies to: until shown, and until on the socket where
+    :func:`_stamped`."""
+    return [*EDITS, *(e + ON_SOCKET for e in EDITS)] if _stamped(single) else list(EDITS)
+
+
+def _ratios(res: dict[str, Any], key: str, single_med: float) -> list[float]:
+    """One tab's times ``res[key]`` [ms] over their single-tab median (the interleaved run's
+    own median for each, ``res["base_ms"]``, where it has one)."""
+    base = res.get("base_ms", {}).get(key) or [single_med] * len(res[key])
+    return [x / b for x, b in zip(res[key], base, strict=True)]
+
+
+def _on_socket_bar(single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict[str, Any]:
+    """The bar on the times until each answer was on its user's socket (the kernel's stamp:
+    without the user process's own wait for a core and its interpreter, which a user on a
+    machine of their own does not share with the server), and that wait itself [ms]."""
+    keys = [e + ON_SOCKET for e in EDITS]
+    med = {k: median(single[k]) for k in keys}
+    ratios = [r for res in loaded for k in keys for r in _ratios(res, k, med[k])]
+    alone = [x / med[k] for k in keys for x in single[k]]
+
+    def user(res: dict[str, Any]) -> list[float]:  # shown minus on the socket [ms]
+        return [a - b for e in EDITS for a, b in zip(res[e], res[e + ON_SOCKET], strict=True)]
+
+    user_load = [x for res in loaded for x in user(res)]
+    return {
+        "single_tab_ms_median": {e: med[e + ON_SOCKET] for e in EDITS},
+        "single_tab_edits_within_2x_median": sum(r <= 2.0 for r in alone),
+        "single_tab_worst_ratio": max(alone),
+        "edits_under_load": len(ratios),
+        "edits_within_2x_single": sum(r <= 2.0 for r in ratios),
+        "worst_ratio": max(ratios),
+        "median_ratio": median(ratios),
+        "bar_every_edit_within_2x": all(r <= 2.0 for r in ratios),
+        # shown minus on the socket: the user process reading, decoding and applying it [ms]
+        "user_process_ms": {
+            "single_median": median(user(single)),
+            "load_median": median(user_load),
+            "load_p95": float(np.percentile(user_load, 95)),
+            "load_max": max(user_load),
+        },
+    }
+
+
+def _timed_edits(
+    loaded: list[dict[str, Any]], until: str = ""
+) -> Iterator[tuple[int, str, int, float, float]]:
     """Each timed edit of the editing users: (tab, edit, its number, when it left [s,
-    perf_counter], how long its answer took [ms])."""
+    perf_counter], how long its answer took [ms]: until shown, or until on the user's socket
+    with ``until=ON_SOCKET``)."""
     for i, res in enumerate(loaded):
         for e in EDITS:
-            for k, (at, ms) in enumerate(zip(res[f"{e}_at"], res[e], strict=True)):
+            for k, (at, ms) in enumerate(zip(res[f"{e}_at"], res[e + until], strict=True)):
                 yield i, e, k, at, ms
 
 
@@ -556,32 +612,39 @@ class Alternation:
 
     def stop(self, single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict[str, Any]:
         """Stop alternating; per arm: edits, within 2x, median and worst ratio to the
-        single-tab median, and the times [ms]."""
+        single-tab median, and the times [ms]; the same until on the users' sockets
+        (``on_socket``, where they were stamped)."""
         self._stop.set()
         self._thread.join()
         self.set_on(self.default_on)
-        base = {e: median(single[e]) for e in EDITS}
+        arms = self._arms(single, loaded, "")
+        if _stamped(single):
+            sock = self._arms(single, loaded, ON_SOCKET)
+            for arm in arms:
+                arms[arm]["on_socket"] = sock[arm]
+        return {"period_s": self.period_s, "switches": len(self.switches), **arms}
+
+    def _arms(
+        self, single: dict[str, Any], loaded: list[dict[str, Any]], until: str
+    ) -> dict[str, dict[str, Any]]:
+        base = {e: median(single[e + until]) for e in EDITS}
         ratios: dict[str, list[float]] = {"on": [], "off": []}
         times: dict[str, list[float]] = {"on": [], "off": []}
-        for _, e, _, at, ms in _timed_edits(loaded):
+        for _, e, _, at, ms in _timed_edits(loaded, until):
             arm = "on" if self._on_at(at) else "off"
             ratios[arm].append(ms / base[e])
             times[arm].append(ms)
         return {
-            "period_s": self.period_s,
-            "switches": len(self.switches),
-            **{
-                arm: {
-                    "edits": len(r),
-                    "within_2x": sum(x <= 2.0 for x in r),
-                    "median_ratio": median(r) if r else None,
-                    "worst_ratio": max(r) if r else None,
-                    "ms_median": median(times[arm]) if r else None,
-                    "ms_p95": float(np.percentile(times[arm], 95)) if r else None,
-                    "ms_max": max(times[arm]) if r else None,
-                }
-                for arm, r in ratios.items()
-            },
+            arm: {
+                "edits": len(r),
+                "within_2x": sum(x <= 2.0 for x in r),
+                "median_ratio": median(r) if r else None,
+                "worst_ratio": max(r) if r else None,
+                "ms_median": median(times[arm]) if r else None,
+                "ms_p95": float(np.percentile(times[arm], 95)) if r else None,
+                "ms_max": max(times[arm]) if r else None,
+            }
+            for arm, r in ratios.items()
         }
 
 
@@ -672,8 +735,13 @@ def _write_trace(
     """The slow edits under load, each with what overlapped it in the server (to ``dest``)."""
     lines = []
     slow: list[tuple[float, float]] = []
+    stamped = _stamped(single)
     for e in EDITS:
-        edits = [(f"tab {i} {e} {k}", at, ms) for i, x, k, at, ms in _timed_edits(loaded) if x == e]
+        edits = []
+        for i, x, k, at, ms in _timed_edits(loaded):
+            if x == e:
+                sock = f" (on the socket {loaded[i][e + ON_SOCKET][k]:.1f} ms)" if stamped else ""
+                edits.append((f"tab {i} {e} {k}{sock}", at, ms))
         base = median(single[e])
         lines += load_trace.explain(tracer, edits, base)
         slow += [(at, at + ms / 1e3) for _, at, ms in edits if ms > 2.0 * base]
@@ -681,8 +749,10 @@ def _write_trace(
     lines += ["", *load_trace.costs(tracer, slow)]
     kinds = sorted({k for k, *_ in tracer.spans})
     for kind in kinds:
-        ms = sorted(1e3 * (b - a) for k, _, a, b in tracer.spans if k == kind)
-        lines.append(f"{kind}: {len(ms)} spans, median {median(ms):.1f} ms, max {ms[-1]:.1f} ms")
+        spans = sorted(1e3 * (b - a) for k, _, a, b in tracer.spans if k == kind)
+        lines.append(
+            f"{kind}: {len(spans)} spans, median {median(spans):.1f} ms, max {spans[-1]:.1f} ms"
+        )
     dest.write_text("\n".join(lines) + "\n")
     _log(f"trace: {dest}")
 
@@ -819,8 +889,7 @@ def main(
     for i, res in enumerate(loaded):
         row: dict[str, Any] = {"episode": EDITOR_EPISODES[i]}
         for e in EDITS:
-            base = res.get("base_ms", {}).get(e) or [single_med[e]] * len(res[e])
-            ratios = [x / b for x, b in zip(res[e], base, strict=True)]
+            ratios = _ratios(res, e, single_med[e])
             row[f"{e}_ms_median"] = median(res[e])
             row[f"{e}_ratio"] = median(ratios)
             row[f"{e}_ms_max"] = max(res[e])
@@ -863,6 +932,8 @@ def main(
         "no_leaks": leaks["counts_are_own"]
         and leaks["editor_states_distinct"]
         and leaks["closed_loop_tab_constraints"] == 0,
+        # the same bar until each answer was on its user's socket (wire mode, on Linux)
+        "on_socket": _on_socket_bar(single, loaded) if _stamped(single) else None,
         **r.extra,
         "config": {
             "mode": mode,
@@ -904,6 +975,12 @@ def main(
         f"{within}/{len(all_ratios)} edits within 2x single-tab; worst x{max(all_ratios):.2f}; "
         f"{len(loops)} closed loops meanwhile; no leaks: {res_out['no_leaks']}"
     )
+    if (sock := res_out["on_socket"]) is not None:
+        print(
+            f"on the users' sockets: {sock['edits_within_2x_single']}/{sock['edits_under_load']}"
+            f" edits within 2x single-tab ({sock['single_tab_ms_median']} ms); worst "
+            f"x{sock['worst_ratio']:.2f}; the user processes' own share {sock['user_process_ms']}"
+        )
     print(f"cores used, single tab: {cpu_single}")
     print(f"cores used, under load: {cpu_load}")
     for name, ab in r.extra.items():

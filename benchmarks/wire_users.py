@@ -7,7 +7,10 @@ Plans (dicts, sent by the benchmark, which knows each tab's fan and so the count
 - ``{"kind": "edit", "episode": label, "add_text": ..., "sizes": [(x [m], text), ...],
   "rounds": R, "reps": N}``: R rounds of: N times "Add keep-out box" until ``add_text``, then
   "Clear constraints"; one box; N edits of its x size alternating over ``sizes`` until the
-  text. Returns ``{"add_box": [...], "edit_box": [...], "text": the tab's final text}``.
+  text. Returns ``{"add_box": [...], "edit_box": [...], "text": the tab's final text}`` (each
+  edit's time until its answer shows, [ms]), with ``"<edit>_on_socket"`` (until it was on the
+  user's socket [ms], :meth:`~ambit_lab.viz.wire_client.WireClient.answer`) and ``"<edit>_at"``
+  (when it left [s]).
 - ``{"kind": "closed_loop", "first_run": n}``: "Run closed loop" until "closed loop n: done",
   again and again until the benchmark sends ``"stop"``. Returns ``{"closed_loop": [...],
   "text": ...}``.
@@ -17,6 +20,7 @@ Plans (dicts, sent by the benchmark, which knows each tab's fan and so the count
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 from ambit_lab.viz.wire_client import WireClient
@@ -29,19 +33,26 @@ def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, A
     think = plan.get("think_s", THINK_S)
     c.wait_for_text(plan["episode"], timeout_s)
     time.sleep(plan.get("start_delay_s", 0.0))  # users do not all click at the same instant
-    # times [ms] and when each edit left [s, perf_counter: the server's clock too]
-    out: dict[str, list[float]] = {
-        k: [] for k in ("add_box", "edit_box", "add_box_at", "edit_box_at")
+    # times [ms]: until shown here (e), until on this user's socket (e + "_on_socket", or None
+    # without the kernel's stamps); when each edit left (e + "_at") [s, perf_counter: the
+    # server's clock too]
+    out: dict[str, list[Any]] = {
+        e + k: [] for e in ("add_box", "edit_box") for k in ("", "_on_socket", "_at")
     }
+
+    def timed(e: str, act: Callable[[], None], text: str) -> None:
+        out[e + "_at"].append(time.perf_counter())
+        a = c.answer(act, text, timeout_s)
+        out[e].append(a.shown_ms)
+        out[e + "_on_socket"].append(a.on_socket_ms)
+
     for _ in range(plan["rounds"]):
         if CLEARED not in c.text():
             c.click("Clear constraints")
             c.wait_for_text(CLEARED, timeout_s)
         for _ in range(plan["reps"]):
             time.sleep(think)
-            out["add_box_at"].append(time.perf_counter())
-            ms = c.time_answer(lambda: c.click("Add keep-out box"), plan["add_text"], timeout_s)
-            out["add_box"].append(ms)
+            timed("add_box", lambda: c.click("Add keep-out box"), plan["add_text"])
             time.sleep(think)
             c.click("Clear constraints")
             c.wait_for_text(CLEARED, timeout_s)
@@ -53,13 +64,11 @@ def _edits(c: WireClient, plan: dict[str, Any], timeout_s: float) -> dict[str, A
             size, text = plan["sizes"][(i + 1) % len(plan["sizes"])]
             _, y, z = c.value(field)
             time.sleep(think)
-            out["edit_box_at"].append(time.perf_counter())
-            ms = c.time_answer(
+            timed(
+                "edit_box",
                 lambda f=field, s=size, y=y, z=z: c.send_update(f, value=(s, y, z)),  # type: ignore[misc]
                 text,
-                timeout_s,
             )
-            out["edit_box"].append(ms)
     time.sleep(think)  # the last answer's scene work done: the text is the tab's final one
     return {**out, "text": c.text()}
 

@@ -5,7 +5,10 @@ browser sends when a user clicks a button or types a value.
 It times what the server makes a user wait for, without a renderer: from the moment an edit
 leaves the "browser" until the window of messages holding the answer has arrived. The load check
 (``benchmarks/bench_app_load.py``) uses it for six users at once, whose six browsers would each
-render on their own machine, not on the server's cores.
+render on their own machine, not on the server's cores. Two ends are timed (:meth:`WireClient.
+answer`): the answer shown here (read, decoded and applied by this process's threads), and the
+answer on this client's socket (the kernel's receive stamp, :mod:`~ambit_lab.viz.socket_stamps`),
+which leaves out this process's own wait for a core and its interpreter.
 """
 
 from __future__ import annotations
@@ -14,11 +17,13 @@ import collections
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import msgspec
 import zstandard
 
+from ambit_lab.viz import socket_stamps
 from ambit_lab.viz.headless_client import HeadlessClient
 
 _HEADER = 16  # [bytes] decompressed and compressed sizes, little-endian uint64 each
@@ -51,6 +56,30 @@ def plain(markdown: str) -> str:
     return markdown.replace("  \n", "\n").replace("**", "").replace("__", "").replace("`", "")
 
 
+@dataclass(frozen=True)
+class Answer:
+    """One timed answer [ms].
+
+    Attributes:
+        shown_ms: from the edit's action (finding the component, showing the edit, sending it)
+            until the answer shows here (its window received, decoded and applied).
+        on_socket_ms: from the edit's send until the window that showed the answer was on this
+            client's socket (the kernel's stamp); ``None`` where the kernel gives no stamps.
+    """
+
+    shown_ms: float
+    on_socket_ms: float | None
+
+
+@dataclass
+class _Watch:
+    """A text awaited, and the socket arrival of the first window that showed it [s]."""
+
+    text: str
+    on_socket_at: float | None = None
+    hit: bool = False
+
+
 class WireClient(HeadlessClient):
     """One tab on a viser server at ``host:port`` that keeps the server's GUI as data.
 
@@ -59,16 +88,27 @@ class WireClient(HeadlessClient):
             with ``label``, or ``_markdown`` for a markdown), kept current by the server's
             updates.
         windows: windows received so far.
-        stamps: for each window received, (when the server encoded it, when it was decoded
-            here) [s, ``time.perf_counter``]; kept for the last :data:`STAMPS_KEPT` windows.
+        stamps: for each window received, (when the server encoded it, when it was on this
+            client's socket or ``None``, when it was decoded here) [s, ``time.perf_counter``];
+            kept for the last :data:`STAMPS_KEPT` windows.
+        sent_at: when the last edit was handed to the socket [s, ``time.perf_counter``].
     """
+
+    ws: socket_stamps.StampedConnection
 
     def __init__(self, port: int, host: str = "127.0.0.1") -> None:
         self.components: dict[str, dict[str, Any]] = {}
         self.windows = 0
-        self.stamps: collections.deque[tuple[float, float]] = collections.deque(maxlen=STAMPS_KEPT)
+        self.stamps: collections.deque[tuple[float, float | None, float]] = collections.deque(
+            maxlen=STAMPS_KEPT
+        )
+        self.sent_at = 0.0
         self._cv = threading.Condition()
+        self._watch: _Watch | None = None
         super().__init__(port, host)
+
+    def _connect(self, host: str, port: int) -> socket_stamps.StampedConnection:
+        return socket_stamps.connect(host, port, **self.WS_OPTIONS)
 
     def __repr__(self) -> str:
         return f"WireClient(components={len(self.components)}, windows={self.windows})"
@@ -77,10 +117,14 @@ class WireClient(HeadlessClient):
         try:
             while True:
                 raw = self.ws.recv()
+                on_socket = self.ws.arrivals.popleft()  # (stamped before recv() returned it)
                 if isinstance(raw, bytes):
                     messages, sent_at = decode_stamped_window(raw)
-                    self.stamps.append((sent_at, time.perf_counter()))  # before its waiters wake
-                    self._apply(messages)
+                    stamp = (sent_at, on_socket, time.perf_counter())  # before its waiters wake
+                    self.stamps.append(stamp)
+                    with self._cv:  # (reentrant) the waiters wake once both are done
+                        self._apply(messages)
+                        self._answered(on_socket)
                     self.windows += 1
         except Exception:  # the connection closed
             with self._cv:
@@ -99,6 +143,13 @@ class WireClient(HeadlessClient):
                 elif kind.startswith("Gui") and "container_uuid" in m and "uuid" in m:
                     self.components[m["uuid"]] = m
             self._cv.notify_all()
+
+    def _answered(self, on_socket: float | None) -> None:
+        """After a window from the server (on the socket at ``on_socket`` [s]), under the
+        lock: the awaited text's window is the first that shows it."""
+        w = self._watch
+        if w is not None and not w.hit and w.text in self._text():
+            w.hit, w.on_socket_at = True, on_socket
 
     # -- reading the GUI ----------------------------------------------------------------------
     def text(self) -> str:
@@ -160,7 +211,9 @@ class WireClient(HeadlessClient):
         click), and show the change here as the page does."""
         msg = {"type": "GuiUpdateMessage", "uuid": uuid, "updates": updates}
         self._apply([msg])  # the page shows its own edit (the server does not echo it back)
-        self.ws.send(msgspec.msgpack.encode(msg))
+        data = msgspec.msgpack.encode(msg)
+        self.sent_at = time.perf_counter()
+        self.ws.send(data)
 
     def click(self, label: str) -> None:
         """Click the visible button labelled ``label``."""
@@ -183,9 +236,37 @@ class WireClient(HeadlessClient):
     def time_answer(self, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> float:
         """Milliseconds from ``act()`` (which sends the user's edit) until a markdown shows
         ``text`` (the window holding it received and decoded)."""
-        t0 = time.perf_counter()
-        act()
-        return 1e3 * (self.wait_for_text(text, timeout_s) - t0)
+        return self.answer(act, text, timeout_s).shown_ms
+
+    def answer(self, act: Callable[[], None], text: str, timeout_s: float = 60.0) -> Answer:
+        """Time ``act()`` (which sends one edit) until a markdown shows ``text``: until it shows
+        here, and until the window that showed it was on this client's socket (:class:`Answer`).
+
+        Raises:
+            ValueError: ``text`` shows already (the answer could not be told from what was
+                there).
+            TimeoutError: it did not show within ``timeout_s``.
+        """
+        with self._cv:
+            if text in self._text():
+                raise ValueError(f"the tab shows {text!r} already: no answer can be timed by it")
+            self._watch = watch = _Watch(text)
+        try:
+            t0 = time.perf_counter()
+            act()
+            shown = self.wait_for_text(text, timeout_s)
+        finally:
+            with self._cv:
+                self._watch = None
+        on_socket = None if watch.on_socket_at is None else watch.on_socket_at - self.sent_at
+        return Answer(1e3 * (shown - t0), None if on_socket is None else 1e3 * on_socket)
 
 
-__all__ = ["STAMPS_KEPT", "WireClient", "decode_stamped_window", "decode_window", "plain"]
+__all__ = [
+    "STAMPS_KEPT",
+    "Answer",
+    "WireClient",
+    "decode_stamped_window",
+    "decode_window",
+    "plain",
+]

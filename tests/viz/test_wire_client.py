@@ -3,6 +3,7 @@ does (a click, a typed value); the server's callbacks run and their answers arri
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Any
 
@@ -63,9 +64,53 @@ def test_each_window_is_stamped_when_sent_and_when_it_arrived(server: viser.Vise
         t0 = time.perf_counter()
         client.click("Ping")
         shown = client.wait_for_text("clicks: 1", 30.0)
-        sent, arrived = client.stamps[-1]
-        assert t0 < started[0] < sent < arrived <= shown
+        sent, on_socket, arrived = client.stamps[-1]
+        assert on_socket is not None  # (Linux stamps what a socket receives)
+        assert t0 < started[0] < sent < on_socket < arrived <= shown
         assert len(client.stamps) == min(client.windows, STAMPS_KEPT)
+    finally:
+        client.close()
+
+
+def test_an_answer_is_timed_to_the_socket_apart_from_this_process_reading_it(
+    server: viser.ViserServer,
+) -> None:
+    """The kernel's stamp times the answer's arrival on the socket: a client whose threads are
+    held up 150 ms after its click shows the answer only then, and its socket time stays what
+    the server took."""
+    md = server.gui.add_markdown("clicks: 0")
+    button = server.gui.add_button("Ping")
+    clicks = [0]
+
+    @button.on_click
+    def _(_: Any) -> None:
+        clicks[0] += 1
+        md.content = f"clicks: {clicks[0]}"
+
+    client = WireClient(server.get_port())
+    try:
+        client.wait_for_text("clicks: 0", 30.0)
+        quick = client.answer(lambda: client.click("Ping"), "clicks: 1", 30.0)
+        assert quick.on_socket_ms is not None
+        assert 0.0 < quick.on_socket_ms <= quick.shown_ms < 1e3
+
+        def click_then_hold() -> None:  # the client's reader cannot apply a window meanwhile
+            client.click("Ping")
+            threading.Thread(target=hold, daemon=True).start()
+            held.wait(5.0)
+
+        def hold() -> None:
+            with client._cv:
+                held.set()
+                time.sleep(0.15)
+
+        held = threading.Event()
+        slow = client.answer(click_then_hold, "clicks: 2", 30.0)
+        assert slow.on_socket_ms is not None
+        assert slow.shown_ms >= 150.0  # (viser's own answer takes about 20 ms)
+        assert slow.on_socket_ms < 100.0 < slow.shown_ms - slow.on_socket_ms
+        with pytest.raises(ValueError, match="already"):
+            client.answer(lambda: None, "clicks: 2", 1.0)
     finally:
         client.close()
 
