@@ -24,6 +24,7 @@ from ambit_lab.planner import (
 )
 from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
 from ambit_lab.viz.headless_client import HeadlessClient
+from ambit_lab.viz.workbench.heap import GC_AFTER_CLOSE_S
 from ambit_lab.viz.workbench_state import StateError, WorkbenchState
 
 
@@ -105,23 +106,34 @@ def test_two_tabs_keep_separate_state(open_tab: Callable[[], Any]) -> None:
     assert a.state.counts is not b.state.counts and a.state.counts != b.state.counts
 
 
-def test_tabs_are_frozen_out_of_full_collections_and_collected_when_closed(
+def test_tabs_are_frozen_out_of_full_collections_and_collected_when_no_tab_waits(
     workbench: Any,
 ) -> None:
     """The served workbench's objects sit in the collector's permanent generation (full
-    collections under load took 40-230 ms of the GIL); a tab that closes is still collected."""
+    collections under load took 40-230 ms of the GIL); a tab that closes while another is open
+    waits (its collection would hold the open tab's answers 0.2 s), and is collected when the
+    last one closes."""
     before = set(workbench.sessions)
     client = HeadlessClient(workbench.server.get_port())
     tab = workbench.new_session(before)
+    before = set(workbench.sessions)
+    other = HeadlessClient(workbench.server.get_port())
+    workbench.new_session(before)
     assert tab.wait_idle()
     assert gc.get_freeze_count() > 0
     gone = weakref.ref(tab)
     del tab
+    waiting, collections = workbench.closed.waiting, workbench.closed.collections
     client.close()
+    time.sleep(GC_AFTER_CLOSE_S + 1.0)
+    assert gone() is not None and workbench.closed.waiting == waiting + 1
+    assert workbench.closed.collections == collections  # no full collection meanwhile
+    other.close()
     deadline = time.monotonic() + 30.0
     while (gone() is not None or not gc.get_freeze_count()) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert gone() is None, "a closed tab stayed in memory"
+    assert workbench.closed.waiting == 0 and workbench.closed.collections > collections
     assert gc.get_freeze_count() > 0  # frozen again after the collection
 
 

@@ -3,10 +3,8 @@ tab, sharing the data (:class:`~ambit_lab.viz.workbench_data.WorkbenchData`), no
 
 from __future__ import annotations
 
-import atexit
 import gc
 import sys
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,11 +15,10 @@ import viser
 from ambit_lab.model import Robot
 from ambit_lab.viz.workbench.config import WorkbenchCfg
 from ambit_lab.viz.workbench.foreground import Foreground
+from ambit_lab.viz.workbench.heap import ClosedTabs, freeze_heap
 from ambit_lab.viz.workbench.loop_process import LoopProcesses
 from ambit_lab.viz.workbench.tab import Tab
 from ambit_lab.viz.workbench_data import WorkbenchData
-
-GC_AFTER_CLOSE_S = 1.0  # a closed tab's objects are collected this long after it closed [s]
 
 
 @dataclass
@@ -33,6 +30,8 @@ class Workbench:
             each tab's job thread, ``WorkbenchCfg.closed_loop_processes``).
         foreground: the tabs' shared gate: answers first, background work after.
         on_session: called with each new tab (tests, scripts).
+        closed: the closed tabs waiting to be collected (None: the heap is not frozen,
+            ``WorkbenchCfg.gc_freeze``).
     """
 
     server: viser.ViserServer
@@ -42,6 +41,7 @@ class Workbench:
     foreground: Foreground = field(default_factory=Foreground)
     sessions: dict[int, Tab] = field(default_factory=dict)
     on_session: list[Callable[[Tab], None]] = field(default_factory=list)
+    closed: ClosedTabs | None = None
 
     def new_session(self, before: set[int], timeout_s: float = 60.0) -> Tab:
         """The tab of a client that connected after ``before`` (a copy of :attr:`sessions`'
@@ -83,6 +83,10 @@ def setup(
         loops,
         Foreground.from_cfg(cfg, server.get_event_loop()),
     )
+    if cfg.gc_freeze:
+        wb.closed = ClosedTabs(
+            lambda: len(wb.sessions), cfg.gc_closed_tabs_most, wb.foreground.wait
+        )
     server.gui.configure_theme(control_width="large")
 
     @server.on_client_connect
@@ -99,36 +103,12 @@ def setup(
         tab = wb.sessions.pop(client.client_id, None)
         if tab is not None:
             tab.close()
-            if cfg.gc_freeze:  # collect the closed tab once viser has let go of its client
-                timer = threading.Timer(GC_AFTER_CLOSE_S, freeze_heap, kwargs={"unfreeze": True})
-                timer.daemon = True
-                timer.start()
+            if wb.closed is not None:  # collected when that holds up no open tab
+                wb.closed.closed()
 
     if cfg.gc_freeze:
         freeze_heap()
     return wb
 
 
-def freeze_heap(unfreeze: bool = False) -> None:
-    """Collect, then move every object alive to the garbage collector's permanent generation
-    (``gc.freeze``), so later full collections do not traverse them (``unfreeze``: first give
-    the frozen objects back, so that garbage among them is collected too).
-
-    Why: a served workbench holds the data, the models and each tab's scene and figures; a
-    full (generation 2) collection of all that took 40-230 ms of the GIL at random moments
-    (measured during the load check), which was most of the edits answered later than twice
-    their single-tab time. Frozen, the collector only walks what was allocated since.
-    """
-    if unfreeze:
-        gc.unfreeze()
-    gc.collect()
-    gc.freeze()
-    if not _unfreeze_at_exit:  # so that the interpreter's last collection frees them
-        atexit.register(gc.unfreeze)
-        _unfreeze_at_exit.append(True)
-
-
-_unfreeze_at_exit: list[bool] = []
-
-
-__all__ = ["Workbench", "freeze_heap", "setup"]
+__all__ = ["Workbench", "setup"]

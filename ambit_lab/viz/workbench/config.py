@@ -8,6 +8,7 @@ from typing import Literal
 
 from ambit_lab.provenance import REPO
 from ambit_lab.viz.mesh_lod import LOD_SCENE
+from ambit_lab.viz.workbench.heap import CLOSED_TABS_MOST
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE
 
 DEFAULT_CKPT = REPO / "data" / "models" / "r1_cvae.pt"  # the shipped R1 CVAE
@@ -67,9 +68,12 @@ class WorkbenchCfg:
             (:mod:`~ambit_lab.viz.workbench.foreground`); False: on viser's thread pool.
         gc_freeze: the objects alive once the data is loaded, and once each tab is made, are
             moved to the collector's permanent generation
-            (:func:`~ambit_lab.viz.workbench.app.freeze_heap`): full collections of them took
-            40-230 ms of the GIL at random moments under load; a closed tab's are collected
-            1 s after it closes (one full collection, 0.6-0.8 s, then).
+            (:func:`~ambit_lab.viz.workbench.heap.freeze_heap`): full collections of them took
+            40-230 ms of the GIL at random moments under load. A closed tab's are collected
+            by a full collection of the heap (0.2 s of the GIL with the demo data) once no
+            tab is open, or once ``gc_closed_tabs_most`` closed tabs wait for it
+            (:class:`~ambit_lab.viz.workbench.heap.ClosedTabs`; each holds 20-35 MB).
+        gc_closed_tabs_most: see ``gc_freeze``.
     """
 
     face_ratio: float = LOD_SCENE
@@ -88,6 +92,7 @@ class WorkbenchCfg:
     answer_sent_first: bool = True
     answers_on_loop: bool = True
     gc_freeze: bool = True
+    gc_closed_tabs_most: int = CLOSED_TABS_MOST
 
 
 __all__ = ["DEFAULT_CKPT", "WorkbenchCfg"]
