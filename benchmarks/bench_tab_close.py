@@ -8,7 +8,8 @@ same run, one server each: the closed tabs collected once none is open or
 ``gc_closed_tabs_most`` wait (the default), and collected at every close
 (``gc_closed_tabs_most=1``, as before).
 
-Run: ``.venv/bin/python benchmarks/bench_tab_close.py [--pause-s 2.5] [--json]``.
+Run: ``.venv/bin/python benchmarks/bench_tab_close.py [--pause-s 2.5] [--json] [--out PATH]``
+(``--out``: also written there, with provenance; ``results/app/bench_tab_close.json``).
 """
 
 from __future__ import annotations
@@ -16,12 +17,13 @@ from __future__ import annotations
 import json as json_lib
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import tyro
 from bench_app_browser import median, serve_workbench
 
-from ambit_lab.provenance import provenance
+from ambit_lab.provenance import provenance, write_json_with_provenance
 from ambit_lab.viz.wire_client import WireClient
 from ambit_lab.viz.workbench.heap import CLOSED_TABS_MOST
 
@@ -83,7 +85,7 @@ def closes(most: int, pause_s: float) -> list[dict[str, Any]]:
     return rows
 
 
-def main(pause_s: float = 2.5, json: bool = False) -> None:
+def main(pause_s: float = 2.5, json: bool = False, out: Path | None = None) -> None:
     """Print each policy's closes, and the median hold of the closes that left tabs open."""
     res: dict[str, Any] = {}
     for name, most in (("at_every_close", 1), ("when_none_open", CLOSED_TABS_MOST)):
@@ -97,8 +99,11 @@ def main(pause_s: float = 2.5, json: bool = False) -> None:
         }
     floor = res["when_none_open"]["held_ms_median_with_tabs_open"]
     res["ratio_median"] = res["at_every_close"]["held_ms_median_with_tabs_open"] / floor
+    res["pause_s"] = pause_s
+    if out is not None:
+        write_json_with_provenance(out, res)
     if json:
-        print(json_lib.dumps(res | {"pause_s": pause_s, "provenance": provenance()}, indent=1))
+        print(json_lib.dumps(res | {"provenance": provenance()}, indent=1))
         return
     for name in ("at_every_close", "when_none_open"):
         r = res[name]
