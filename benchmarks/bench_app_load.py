@@ -32,7 +32,7 @@ Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--js
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-answers-first]
 [--ab-period-s S [--ab-what affinity|answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
-send_first|slice|switch_interval|worker_yield]]
+send_first|slice|switch_interval]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -59,9 +59,7 @@ the quick answers on viser's event loop against on its thread pool (``Foreground
 0.1 ms slice and the workers' for 100 ms (EEVDF, Linux 6.12+: a waking thread with the shorter
 slice preempts at once; ``sched_slice.py``) against the default slice (``slice_ab``); with
 ``--ab-what affinity``, the closed-loop workers pinned to the last core against free on all
-(``affinity_ab``); with ``--ab-what worker_yield``, the tabs' workers (painter, plots, answer
-tails, jobs) pausing 0.1 ms between two pieces of a batch, the interpreter released
-(``KeyedWorker.yield_s``), against none (``worker_yield_ab``);
+(``affinity_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -93,10 +91,7 @@ from ambit_lab.provenance import RESULTS, write_json_with_provenance
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text_js
 from ambit_lab.viz.workbench import survivors
 from ambit_lab.viz.workbench.loop_process import WORKER_NICE
-from ambit_lab.viz.workbench.worker import KeyedWorker
 
-#: ``--ab-what worker_yield``: the tabs' workers' pause between two pieces of work [s]
-WORKER_YIELD_S = 1e-4
 #: ``--ab-what slice``: the server's threads' and the workers' slice [s]
 SLICE_SERVER_S, SLICE_WORKER_S = 1e-4, 0.1
 
@@ -111,7 +106,6 @@ AbWhat = Literal[
     "affinity",
     "slice",
     "switch_interval",
-    "worker_yield",
 ]
 
 OUT = {
@@ -715,12 +709,6 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
                     os.sched_setaffinity(tid, cores[-1:] if on else cores)
 
         return Alternation(pin, period_s, default_on=False)
-    if what == "worker_yield":  # the tabs' workers pause between pieces of work, or not
-        return Alternation(
-            lambda on: setattr(KeyedWorker, "yield_s", WORKER_YIELD_S if on else 0.0),
-            period_s,
-            default_on=False,
-        )
     if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or as it was
         was = sys.getswitchinterval()
         return Alternation(lambda on: sys.setswitchinterval(1e-3 if on else was), period_s, False)

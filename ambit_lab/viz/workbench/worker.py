@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import logging
 import threading
-import time
 from collections import OrderedDict
 from collections.abc import Callable
 
@@ -39,11 +38,6 @@ class KeyedWorker:
         gate: called before each piece of work (e.g. :meth:`~ambit_lab.viz.workbench.
             foreground.Foreground.wait`: other tabs' answers first); None: no gate.
     """
-
-    #: a pause between two pieces of work of a batch [s], the interpreter released (0: none):
-    #: a thread waiting for it (viser's loop with another tab's edit) need not wait for the
-    #: whole batch or the interpreter's switch interval
-    yield_s: float = 0.0
 
     def __init__(
         self, name: str, delay_s: float = 0.0, gate: Callable[[], object] | None = None
@@ -93,9 +87,7 @@ class KeyedWorker:
     def run_batch(self, batch: list[Callable[[], None]], gated: bool = True) -> None:
         """Run one batch (override to wrap it), passing the gate before each piece of work
         (``gated``); an exception is logged, not raised."""
-        for i, fn in enumerate(batch):
-            if i and self.yield_s:
-                time.sleep(self.yield_s)
+        for fn in batch:
             try:
                 if gated and self.gate is not None:
                     self.gate()
