@@ -489,7 +489,7 @@ def run_wire(
         extra: dict[str, Any] = {} if ab is None else {f"{ab_what}_ab": ab.stop(single, loaded)}
         if tracer is not None and trace is not None:
             tracer.uninstall()
-            _write_trace(trace, tracer, single, loaded)
+            _write_trace(trace, tracer, single, loaded, ab)
         texts = [res["text"] for res in block_results[-1]] + [looped["text"]]
         if interleave:  # the first tab's last edits were its last round alone
             texts[0] = singles[-1]["text"]
@@ -602,7 +602,8 @@ class Alternation:
             self.set_on(on)
             self.switches.append((time.perf_counter(), on))
 
-    def _on_at(self, t: float) -> bool:
+    def on_at(self, t: float) -> bool:
+        """Whether the lever was on at ``t`` [s, perf_counter]."""
         on = self.switches[0][1]
         for at, state in self.switches:
             if at > t:
@@ -631,7 +632,7 @@ class Alternation:
         ratios: dict[str, list[float]] = {"on": [], "off": []}
         times: dict[str, list[float]] = {"on": [], "off": []}
         for _, e, _, at, ms in _timed_edits(loaded, until):
-            arm = "on" if self._on_at(at) else "off"
+            arm = "on" if self.on_at(at) else "off"
             ratios[arm].append(ms / base[e])
             times[arm].append(ms)
         return {
@@ -730,9 +731,14 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
 
 
 def _write_trace(
-    dest: Path, tracer: load_trace.Trace, single: dict[str, Any], loaded: list[dict[str, Any]]
+    dest: Path,
+    tracer: load_trace.Trace,
+    single: dict[str, Any],
+    loaded: list[dict[str, Any]],
+    ab: Alternation | None = None,
 ) -> None:
-    """The slow edits under load, each with what overlapped it in the server (to ``dest``)."""
+    """The slow edits under load, each with what overlapped it in the server (to ``dest``;
+    with an A/B ``ab``, the heartbeats' lateness per arm)."""
     lines = []
     slow: list[tuple[float, float]] = []
     stamped = _stamped(single)
@@ -746,7 +752,8 @@ def _write_trace(
         lines += load_trace.explain(tracer, edits, base)
         slow += [(at, at + ms / 1e3) for _, at, ms in edits if ms > 2.0 * base]
     lines += ["", "heartbeats held over 10 ms, with what ran meanwhile:", *load_trace.holds(tracer)]
-    lines += ["", *load_trace.costs(tracer, slow)]
+    arm_on = None if ab is None else ab.on_at
+    lines += ["", *load_trace.costs(tracer, slow), *load_trace.lateness(tracer, arm_on)]
     kinds = sorted({k for k, *_ in tracer.spans})
     for kind in kinds:
         spans = sorted(1e3 * (b - a) for k, _, a, b in tracer.spans if k == kind)

@@ -14,7 +14,8 @@ same in the users' processes):
   process meanwhile [ms]; what is left of the wall time was waiting for the interpreter, or
   the hypervisor's (a stolen vCPU counts as none of them);
 - ``gil``: a thread that sleeps 1 ms over and over; when it wakes more than ``LAG_S`` late, the
-  interpreter was held by other threads (or the process was off the cores) for that long;
+  interpreter was held by other threads (or the process was off the cores) for that long; how
+  much of it the thread waited runnable for a core is in its name (the kernel's ``schedstat``);
 - ``loop``: the same on viser's event loop (the thread that sends every tab's messages).
 
 :func:`explain` sets each slow edit (its send time and duration, from the users) against the
@@ -24,6 +25,7 @@ spans that overlap it.
 from __future__ import annotations
 
 import asyncio
+import os
 import statistics
 import threading
 import time
@@ -45,6 +47,22 @@ def _run_delay_s() -> float:
         return int(f.read().split()[1]) * 1e-9
 
 
+def _schedstat_fd() -> int:
+    """The calling thread's ``schedstat``, open (read again with :func:`_queued_s`)."""
+    return os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
+
+
+def _queued_s(fd: int) -> float:
+    """:func:`_run_delay_s` of the thread whose ``schedstat`` ``fd`` is (one ``pread``)."""
+    return int(os.pread(fd, 128, 0).split()[1]) * 1e-9
+
+
+def _late(queued_s: float) -> str:
+    """A late heartbeat's name: how much of its lateness it waited runnable for a core (the
+    rest it waited for the interpreter, or the hypervisor)."""
+    return f"late, {1e3 * queued_s:.1f} ms of it queued for a core"
+
+
 def _name(fn: Callable[..., Any]) -> str:
     """A callable's qualified name, a lambda's with the line it was written on."""
     name = getattr(fn, "__qualname__", type(fn).__name__).replace(".<locals>", "")
@@ -60,11 +78,19 @@ class Trace:
     #: per callback: (start [s], wall, its thread's CPU, queued for a core, the process's CPU
     #: [ms])
     costs: list[tuple[float, float, float, float, float]] = field(default_factory=list)
+    #: per late heartbeat: (kind, how late, how long of it queued for a core, when due) [s]
+    lates: list[tuple[str, float, float, float]] = field(default_factory=list)
     _stop: threading.Event = field(default_factory=threading.Event)
     _undo: list[Callable[[], None]] = field(default_factory=list)
 
     def add(self, kind: str, name: str, t0: float, t1: float) -> None:
         self.spans.append((kind, name, t0, t1))  # (list.append is atomic)
+
+    def late(self, kind: str, t0: float, t1: float, queued_s: float) -> None:
+        """A heartbeat due at ``t0`` woke at ``t1`` [s], having waited ``queued_s`` of it
+        runnable for a core."""
+        self.add(kind, _late(queued_s), t0, t1)
+        self.lates.append((kind, t1 - t0, queued_s, t0))
 
     def install(self, server: Any, foreground: Foreground | None = None) -> Trace:
         """Record the workers' batches, viser's callbacks and both heartbeats of ``server``,
@@ -115,22 +141,24 @@ class Trace:
         self._undo.append(lambda: setattr(pool, "submit", submit))
 
         def gil_beat() -> None:
+            fd = _schedstat_fd()
             while not self._stop.is_set():
-                t0 = time.perf_counter()
+                t0, q0 = time.perf_counter(), _queued_s(fd)
                 time.sleep(TICK_S)
                 t1 = time.perf_counter()
                 if t1 - t0 - TICK_S > LAG_S:
-                    self.add("gil", "late", t0 + TICK_S, t1)
+                    self.late("gil", t0 + TICK_S, t1, _queued_s(fd) - q0)
 
         threading.Thread(target=gil_beat, name="trace-gil", daemon=True).start()
 
         async def loop_beat() -> None:
+            fd = _schedstat_fd()  # (viser's event loop thread's)
             while not self._stop.is_set():
-                t0 = time.perf_counter()
+                t0, q0 = time.perf_counter(), _queued_s(fd)
                 await asyncio.sleep(TICK_S)
                 t1 = time.perf_counter()
                 if t1 - t0 - TICK_S > LAG_S:
-                    self.add("loop", "late", t0 + TICK_S, t1)
+                    self.late("loop", t0 + TICK_S, t1, _queued_s(fd) - q0)
 
         asyncio.run_coroutine_threadsafe(loop_beat(), server._event_loop)
         return self
@@ -181,6 +209,29 @@ def costs(trace: Trace, slow: list[tuple[float, float]]) -> list[str]:
                 f"{label} ({len(rows)}): wall {med[0]:.1f}, cpu {med[1]:.1f}, queued "
                 f"{med[2]:.1f}, process {med[3]:.1f} ms (medians)"
             )
+    return out
+
+
+def lateness(trace: Trace, arm_on: Callable[[float], bool] | None = None) -> list[str]:
+    """Per heartbeat, its late wake-ups: how many, their median and total lateness, and the
+    share of it spent queued for a core (the rest: waiting for the interpreter, or the
+    hypervisor); with ``arm_on`` (an A/B's: whether the lever was on at a time [s]), per arm."""
+    arms: dict[str, Callable[[float], bool]] = (
+        {"": lambda t: True}
+        if arm_on is None
+        else {" (lever on)": arm_on, " (lever off)": lambda t: not arm_on(t)}
+    )
+    out = []
+    for kind in ("gil", "loop"):
+        for label, keep in arms.items():
+            rows = [(late, q) for k, late, q, at in trace.lates if k == kind and keep(at)]
+            if rows:
+                total, queued = sum(r[0] for r in rows), sum(r[1] for r in rows)
+                out.append(
+                    f"{kind} heartbeat{label}: {len(rows)} late wake-ups, median "
+                    f"{1e3 * statistics.median(r[0] for r in rows):.1f} ms, in all "
+                    f"{1e3 * total:.0f} ms, {100 * queued / total:.0f}% of it queued for a core"
+                )
     return out
 
 
