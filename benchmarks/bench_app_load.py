@@ -30,7 +30,7 @@ episode, own box), and the closed-loop tab kept no constraints.
 
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
-[--loop-nice N] [--no-answers-first]
+[--loop-nice N] [--no-loop-idle] [--no-answers-first]
 [--ab-period-s S [--ab-what affinity|answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
 send_first|slice|switch_interval]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
@@ -42,6 +42,8 @@ rounds alone around it (the bar then moves with the machine's minutes, not acros
 ``--trace PATH`` (wire mode) writes each edit slower than twice its single-tab time with what
 overlapped it in the server (``load_trace.py``), and where the callbacks' time went (their own
 CPU, queued for a core, the server's CPU: all callbacks against those of the slow edits);
+``--no-loop-idle`` leaves the closed-loop workers niced only, not under ``SCHED_IDLE``
+(``WorkbenchCfg.loop_idle``);
 ``--no-answers-first`` lets the tabs' background work compete with the answers
 (``WorkbenchCfg.answers_first``); ``--ab-period-s S`` turns the gate on and off every S seconds
 of the load phase and reports both arms (``answers_first_ab``; the bar's counts are then those
@@ -392,6 +394,7 @@ def run_wire(
     loop_processes: bool,
     gc_freeze: bool = True,
     loop_nice: int | None = None,
+    loop_idle: bool = True,
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
@@ -413,6 +416,7 @@ def run_wire(
         "switch_interval_s": switch_s,
         "gc_freeze": gc_freeze,
         "loop_nice": loop_nice,
+        "loop_idle": loop_idle,
         "answers_first": answers_first,
     }
     blocks, per_block = (rounds, 1) if interleave else (1, rounds)
@@ -675,10 +679,10 @@ def _default_slice_s() -> float:
 
 def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
-    ``SCHED_IDLE`` (off by default), a heartbeat thread (off by default), the constraint fields
-    kept for reuse, the answer sent before the callback goes on, a 1 ms switch interval (off
-    by default: the interval the server had), short slices for the server and long ones for the
-    workers, or the workers pinned to one core (both off by default)."""
+    ``SCHED_IDLE`` (left as ``--loop-idle`` says), a heartbeat thread (off by default), the
+    constraint fields kept for reuse, the answer sent before the callback goes on, a 1 ms
+    switch interval (off by default: the interval the server had), short slices for the server
+    and long ones for the workers, or the workers pinned to one core (both off by default)."""
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         pids = _worker_pids(wb, what)
 
@@ -687,7 +691,7 @@ def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
                 pol = os.SCHED_IDLE if on else os.SCHED_OTHER
                 os.sched_setscheduler(pid, pol, os.sched_param(0))
 
-        return Alternation(policy, period_s, default_on=False)
+        return Alternation(policy, period_s, default_on=wb.cfg.loop_idle)
     if what == "slice":  # the server's threads on a short slice, the workers' on a long one
         workers = _worker_pids(wb, what, required=False)
         default = _default_slice_s()
@@ -854,6 +858,7 @@ def main(
     closed_loop_processes: bool = True,
     gc_freeze: bool = True,
     loop_nice: int | None = None,
+    loop_idle: bool = True,
     out: Path | None = None,
     trace: Path | None = None,
     answers_first: bool = True,
@@ -879,6 +884,7 @@ def main(
             closed_loop_processes,
             gc_freeze,
             loop_nice,
+            loop_idle,
             trace,
             answers_first,
             ab_period_s,
@@ -954,6 +960,7 @@ def main(
             "gc_freeze": gc_freeze,
             "answers_first": answers_first,
             "loop_nice": WORKER_NICE if loop_nice is None else loop_nice,
+            "loop_idle": loop_idle,
             "face_ratio": face_ratio,
             "switch_interval_s": sys.getswitchinterval(),
             "cpus": os.cpu_count(),

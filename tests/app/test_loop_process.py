@@ -1,5 +1,5 @@
-"""The workbench's closed-loop worker process: it runs below the server's priority and answers
-as the calling thread would."""
+"""The workbench's closed-loop worker process: it runs below the server's priority (niced, and
+under SCHED_IDLE) and answers as the calling thread would."""
 
 from __future__ import annotations
 
@@ -27,6 +27,8 @@ def test_worker_is_niced_and_answers_as_in_thread() -> None:
         with loops.worker() as w:
             mine = os.getpriority(os.PRIO_PROCESS, 0)
             assert os.getpriority(os.PRIO_PROCESS, _pid(w)) == min(19, mine + WORKER_NICE)
+            if hasattr(os, "SCHED_IDLE"):  # (Linux) a waking server thread takes its core
+                assert os.sched_getscheduler(_pid(w)) == os.SCHED_IDLE
             t_sat = w.t_sat_s(task)
         assert t_sat == pytest.approx(InThread(load_robot("r1")).t_sat_s(task), abs=1e-9)
     finally:
@@ -34,12 +36,13 @@ def test_worker_is_niced_and_answers_as_in_thread() -> None:
 
 
 @pytest.mark.slow
-def test_worker_at_server_priority_when_nice_is_zero() -> None:
-    loops = LoopProcesses("r1", nice=0)
+def test_worker_at_server_priority_when_nice_is_zero_and_not_idle() -> None:
+    loops = LoopProcesses("r1", nice=0, idle=False)
     try:
         loops.ready()  # spawned, left idle: the next closed loop takes it
         with loops.worker() as w:
             assert os.getpriority(os.PRIO_PROCESS, _pid(w)) == os.getpriority(os.PRIO_PROCESS, 0)
+            assert os.sched_getscheduler(_pid(w)) == os.sched_getscheduler(0)
             first = _pid(w)
         loops.ready()  # an idle worker is there: none is spawned
         with loops.worker() as w:

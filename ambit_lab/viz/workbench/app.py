@@ -75,7 +75,11 @@ def setup(
     cfg = cfg or WorkbenchCfg()
     if cfg.switch_interval_s is not None:
         sys.setswitchinterval(cfg.switch_interval_s)
-    loops = LoopProcesses(robot.name, cfg.loop_nice) if cfg.closed_loop_processes else None
+    loops = (
+        LoopProcesses(robot.name, cfg.loop_nice, cfg.loop_idle)
+        if cfg.closed_loop_processes
+        else None
+    )
     wb = Workbench(
         server,
         WorkbenchData(robot, data),

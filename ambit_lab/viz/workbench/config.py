@@ -9,7 +9,7 @@ from typing import Literal
 from ambit_lab.provenance import REPO
 from ambit_lab.viz.mesh_lod import LOD_SCENE
 from ambit_lab.viz.workbench.heap import CLOSED_TABS_MOST
-from ambit_lab.viz.workbench.loop_process import WORKER_NICE
+from ambit_lab.viz.workbench.loop_process import WORKER_IDLE, WORKER_NICE
 
 DEFAULT_CKPT = REPO / "data" / "models" / "r1_cvae.pt"  # the shipped R1 CVAE
 
@@ -50,6 +50,9 @@ class WorkbenchCfg:
             run does not slow the other tabs' answers; False: on the tab's job thread.
         loop_nice: the closed-loop workers' niceness above the server's (``os.nice``
             increment; 0: the same priority).
+        loop_idle: the closed-loop workers under ``SCHED_IDLE`` (Linux): a waking server
+            thread takes a worker's core at once (:mod:`~ambit_lab.viz.workbench.loop_process`
+            has the measurements); False: niced only.
         switch_interval_s: the interpreter's thread switch interval while serving [s]
             (``sys.setswitchinterval``; None: leave it). An answer passes through several
             threads (the websocket loop, the callback, the send); while other tabs' scene
@@ -87,6 +90,7 @@ class WorkbenchCfg:
     sample_ahead: bool = True
     closed_loop_processes: bool = True
     loop_nice: int = WORKER_NICE
+    loop_idle: bool = WORKER_IDLE
     switch_interval_s: float | None = None
     answers_first: bool = True
     answer_sent_first: bool = True

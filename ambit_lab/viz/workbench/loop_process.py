@@ -5,8 +5,13 @@ holds the server's GIL most of the time: every other tab's answer then waits for
 interpreter's thread switches. :class:`LoopProcesses` runs each closed loop in a worker process
 of its own (spawned once, then reused: importing the stack and loading the robot takes 5-10 s),
 streaming the progress back and taking a Cancel to the child. The workers run at a lower
-priority than the server (``nice``): a closed loop is batch work, and on a machine with fewer
-cores than busy processes the scheduler then gives the tabs' answers the core first.
+priority than the server (``nice``), and by default under ``SCHED_IDLE`` (``idle``): a closed
+loop is batch work, and on a machine with fewer cores than busy processes the scheduler then
+gives the tabs' answers the core first. Under ``SCHED_IDLE`` a thread that wakes takes the
+worker's core at once, where a niced worker keeps it to the end of its slice: in two A/B runs
+of the load check (session 21) the server's heartbeats waited 33-38% of their lateness for a
+core against 46-58% at nice 10, the answers' p95 was 5-10% shorter and their worst 20-35%,
+and a closed loop beside five editing tabs took about 10% longer.
 
 :class:`InThread` runs the same two calls on the calling thread (a workbench without workers,
 and the worker's own loop).
@@ -37,6 +42,8 @@ STEP_EVERY_S = 0.1  # a worker reports progress at most this often [s]
 START_TIMEOUT_S = 120.0  # a new worker must be ready within this [s]
 #: A worker's niceness above the server's (``os.nice`` increment; 0: the same priority).
 WORKER_NICE = 10
+#: Whether a worker runs under ``SCHED_IDLE`` (where the platform has it: Linux).
+WORKER_IDLE = True
 
 
 class _CancelledError(Exception):
@@ -64,13 +71,24 @@ class InThread:
         return run_method(self.robot, task, cfg, t_sat_s=t_sat_s, on_step=on_step)
 
 
-def _serve(conn: Any, robot_name: str, nice: int = 0) -> None:
-    """A worker's loop (the child process): lower its priority by ``nice``, load the robot
-    once, then serve requests."""
+def run_idle() -> bool:
+    """Put the calling process's thread under ``SCHED_IDLE`` (it runs only on a core no other
+    thread wants); whether the platform has it."""
+    if not hasattr(os, "SCHED_IDLE"):
+        return False
+    os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    return True
+
+
+def _serve(conn: Any, robot_name: str, nice: int = 0, idle: bool = False) -> None:
+    """A worker's loop (the child process): lower its priority by ``nice`` (and to
+    ``SCHED_IDLE`` if ``idle``), load the robot once, then serve requests."""
     from ambit_lab.model.robot import shared_robot
 
     if nice:
         os.nice(nice)
+    if idle:
+        run_idle()
 
     runner = InThread(shared_robot(robot_name))
     conn.send(("ready",))
@@ -107,13 +125,17 @@ def _serve(conn: Any, robot_name: str, nice: int = 0) -> None:
 
 class LoopWorker:
     """One worker process (spawned) for the robot ``robot_name``, serving one request at a
-    time, ``nice`` (an ``os.nice`` increment) below the server's priority."""
+    time, ``nice`` (an ``os.nice`` increment) below the server's priority, and under
+    ``SCHED_IDLE`` if ``idle``."""
 
-    def __init__(self, robot_name: str, nice: int = WORKER_NICE) -> None:
+    def __init__(self, robot_name: str, nice: int = WORKER_NICE, idle: bool = WORKER_IDLE) -> None:
         ctx = mp.get_context("spawn")
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(
-            target=_serve, args=(child, robot_name, nice), daemon=True, name="ambit-closed-loop"
+            target=_serve,
+            args=(child, robot_name, nice, idle),
+            daemon=True,
+            name="ambit-closed-loop",
         )
         self.proc.start()
         child.close()
@@ -177,11 +199,13 @@ class LoopProcesses:
         robot_name: the robot the workers load (with its default scene options, as the
             workbench loads it).
         nice: the workers' niceness above the server's (:data:`WORKER_NICE`).
+        idle: the workers under ``SCHED_IDLE`` (:data:`WORKER_IDLE`).
     """
 
-    def __init__(self, robot_name: str, nice: int = WORKER_NICE) -> None:
+    def __init__(self, robot_name: str, nice: int = WORKER_NICE, idle: bool = WORKER_IDLE) -> None:
         self.robot_name = robot_name
         self.nice = nice
+        self.idle = idle
         self._idle: list[LoopWorker] = []
         self._all: list[LoopWorker] = []
         self._lock = threading.Lock()
@@ -197,7 +221,7 @@ class LoopProcesses:
         with self._lock:
             w = self._idle.pop() if self._idle else None
         if w is None or not w.proc.is_alive():
-            w = LoopWorker(self.robot_name, self.nice)
+            w = LoopWorker(self.robot_name, self.nice, self.idle)
             with self._lock:
                 self._all.append(w)
         try:
@@ -228,4 +252,12 @@ class LoopProcesses:
 Runner = InThread | LoopWorker  # where a closed loop runs
 
 
-__all__ = ["WORKER_NICE", "InThread", "LoopProcesses", "LoopWorker", "Runner"]
+__all__ = [
+    "WORKER_IDLE",
+    "WORKER_NICE",
+    "InThread",
+    "LoopProcesses",
+    "LoopWorker",
+    "Runner",
+    "run_idle",
+]
