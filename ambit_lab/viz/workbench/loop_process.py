@@ -10,8 +10,8 @@ loop is batch work, and on a machine with fewer cores than busy processes the sc
 gives the tabs' answers the core first. Under ``SCHED_IDLE`` a thread that wakes takes the
 worker's core at once, where a niced worker keeps it to the end of its slice: in two A/B runs
 of the load check (session 21) the server's heartbeats waited 33-38% of their lateness for a
-core against 46-58% at nice 10, the answers' p95 was 5-10% shorter and their worst 20-35%,
-and a closed loop beside five editing tabs took about 10% longer.
+core against 46-58% at nice 10, the answers' p95 was 5-10% shorter and their worst 6-35%; a
+closed loop beside five editing tabs took 1.16-1.33 s against 1.16-1.23 s.
 
 :class:`InThread` runs the same two calls on the calling thread (a workbench without workers,
 and the worker's own loop).
