@@ -92,7 +92,7 @@ from ambit_lab.planner.fan import default_keep_out_box
 from ambit_lab.provenance import RESULTS, write_json_with_provenance
 from ambit_lab.viz.browser import CHROMIUM, CHROMIUM_ARGS, center, wait_for_text_js
 from ambit_lab.viz.workbench import survivors
-from ambit_lab.viz.workbench.loop_process import WORKER_NICE
+from ambit_lab.viz.workbench.loop_process import WORKER_IDLE, WORKER_NICE
 
 #: ``--ab-what slice``: the server's threads' and the workers' slice [s]
 SLICE_SERVER_S, SLICE_WORKER_S = 1e-4, 0.1
@@ -394,7 +394,7 @@ def run_wire(
     loop_processes: bool,
     gc_freeze: bool = True,
     loop_nice: int | None = None,
-    loop_idle: bool = True,
+    loop_idle: bool = WORKER_IDLE,
     trace: Path | None = None,
     answers_first: bool = True,
     ab_period_s: float = 0.0,
@@ -526,21 +526,16 @@ def _ratios(res: dict[str, Any], key: str, single_med: float) -> list[float]:
     return [x / b for x, b in zip(res[key], base, strict=True)]
 
 
-def _on_socket_bar(single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict[str, Any]:
-    """The bar on the times until each answer was on its user's socket (the kernel's stamp:
-    without the user process's own wait for a core and its interpreter, which a user on a
-    machine of their own does not share with the server), and that wait itself [ms]."""
-    keys = [e + ON_SOCKET for e in EDITS]
-    med = {k: median(single[k]) for k in keys}
-    ratios = [r for res in loaded for k in keys for r in _ratios(res, k, med[k])]
-    alone = [x / med[k] for k in keys for x in single[k]]
-
-    def user(res: dict[str, Any]) -> list[float]:  # shown minus on the socket [ms]
-        return [a - b for e in EDITS for a, b in zip(res[e], res[e + ON_SOCKET], strict=True)]
-
-    user_load = [x for res in loaded for x in user(res)]
+def _bar(single: dict[str, Any], loaded: list[dict[str, Any]], until: str = "") -> dict[str, Any]:
+    """The bar on the times until shown (``until=""``) or until on the users' sockets
+    (``until=ON_SOCKET``): the single-tab medians [ms], the tab alone's own edits against them,
+    and every edit under load against its single-tab median."""
+    med = {e: median(single[e + until]) for e in EDITS}
+    ratios = [r for res in loaded for e in EDITS for r in _ratios(res, e + until, med[e])]
+    alone = [x / med[e] for e in EDITS for x in single[e + until]]  # the bar, on the tab alone
     return {
-        "single_tab_ms_median": {e: med[e + ON_SOCKET] for e in EDITS},
+        "single_tab_ms_median": med,
+        "single_tab_edits": len(alone),
         "single_tab_edits_within_2x_median": sum(r <= 2.0 for r in alone),
         "single_tab_worst_ratio": max(alone),
         "edits_under_load": len(ratios),
@@ -548,6 +543,20 @@ def _on_socket_bar(single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict
         "worst_ratio": max(ratios),
         "median_ratio": median(ratios),
         "bar_every_edit_within_2x": all(r <= 2.0 for r in ratios),
+    }
+
+
+def _on_socket_bar(single: dict[str, Any], loaded: list[dict[str, Any]]) -> dict[str, Any]:
+    """:func:`_bar` on the times until each answer was on its user's socket (the kernel's
+    stamp: without the user process's own wait for a core and its interpreter, which a user on
+    a machine of their own does not share with the server), and that wait itself [ms]."""
+
+    def user(res: dict[str, Any]) -> list[float]:  # shown minus on the socket [ms]
+        return [a - b for e in EDITS for a, b in zip(res[e], res[e + ON_SOCKET], strict=True)]
+
+    user_load = [x for res in loaded for x in user(res)]
+    return {
+        **_bar(single, loaded, ON_SOCKET),
         # shown minus on the socket: the user process reading, decoding and applying it [ms]
         "user_process_ms": {
             "single_median": median(user(single)),
@@ -858,7 +867,7 @@ def main(
     closed_loop_processes: bool = True,
     gc_freeze: bool = True,
     loop_nice: int | None = None,
-    loop_idle: bool = True,
+    loop_idle: bool = WORKER_IDLE,
     out: Path | None = None,
     trace: Path | None = None,
     answers_first: bool = True,
@@ -896,44 +905,38 @@ def main(
         r = run_browser(reps, rounds, vp, face_ratio, answers_first)
     single, loaded, loops, leaks = r.single, r.loaded, r.loops, r.leaks
     cpu_single, cpu_load, load_s = r.cpu_single, r.cpu_load, r.load_s
-    single_med = {e: median(single[e]) for e in EDITS}
+    bar = _bar(single, loaded)
+    single_med = bar["single_tab_ms_median"]
     per_tab = []
-    all_ratios = []
     for i, res in enumerate(loaded):
         row: dict[str, Any] = {"episode": EDITOR_EPISODES[i]}
         for e in EDITS:
-            ratios = _ratios(res, e, single_med[e])
             row[f"{e}_ms_median"] = median(res[e])
-            row[f"{e}_ratio"] = median(ratios)
+            row[f"{e}_ratio"] = median(_ratios(res, e, single_med[e]))
             row[f"{e}_ms_max"] = max(res[e])
-            all_ratios += ratios
         per_tab.append(row)
-    within = sum(r <= 2.0 for r in all_ratios)
-    alone = [x / single_med[e] for e in EDITS for x in single[e]]  # the bar, on the tab alone
-    alone_within = sum(r <= 2.0 for r in alone)
+    edits, within = bar["edits_under_load"], bar["edits_within_2x_single"]
+    alone, alone_within = bar["single_tab_edits"], bar["single_tab_edits_within_2x_median"]
     res_out: dict[str, Any] = {
         "single_tab_ms_median": single_med,
-        "single_tab_edits": len(alone),
+        "single_tab_edits": alone,
         "single_tab_edits_within_2x_median": alone_within,
-        "single_tab_worst_ratio": max(alone),
+        "single_tab_worst_ratio": bar["single_tab_worst_ratio"],
         # is the load's tail heavier than the tab's alone? (one-sided Fisher's exact test on the
         # edits over 2x: a small p says the load adds misses the machine alone does not make)
         "misses_load_vs_alone_fisher_p": float(
             fisher_exact(
-                [
-                    [len(all_ratios) - within, within],
-                    [len(alone) - alone_within, alone_within],
-                ],
+                [[edits - within, within], [alone - alone_within, alone_within]],
                 alternative="greater",
             ).pvalue
         ),
         "cores_used_single_tab": cpu_single,
         "per_tab": per_tab,
-        "edits_under_load": len(all_ratios),
+        "edits_under_load": edits,
         "edits_within_2x_single": within,
-        "worst_ratio": max(all_ratios),
-        "median_ratio": median(all_ratios),
-        "bar_every_edit_within_2x": within == len(all_ratios),
+        "worst_ratio": bar["worst_ratio"],
+        "median_ratio": bar["median_ratio"],
+        "bar_every_edit_within_2x": bar["bar_every_edit_within_2x"],
         "bar_every_tab_median_within_2x": all(
             r[f"{e}_ratio"] <= 2.0 for r in per_tab for e in EDITS
         ),
@@ -986,7 +989,7 @@ def main(
         )
         print(f"tab ep {row['episode']:2d}: {cells}")
     print(
-        f"{within}/{len(all_ratios)} edits within 2x single-tab; worst x{max(all_ratios):.2f}; "
+        f"{within}/{edits} edits within 2x single-tab; worst x{bar['worst_ratio']:.2f}; "
         f"{len(loops)} closed loops meanwhile; no leaks: {res_out['no_leaks']}"
     )
     if (sock := res_out["on_socket"]) is not None:

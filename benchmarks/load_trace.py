@@ -40,21 +40,24 @@ LAG_S = 0.002  # a heartbeat this late is recorded [s]
 TICK_S = 0.001  # the heartbeats' sleep [s]
 
 
-def _run_delay_s() -> float:
-    """How long the calling thread has waited runnable for a core, in all [s] (the kernel's
-    ``schedstat``: time on a run queue, not running)."""
-    with open(f"/proc/self/task/{threading.get_native_id()}/schedstat") as f:
-        return int(f.read().split()[1]) * 1e-9
-
-
 def _schedstat_fd() -> int:
     """The calling thread's ``schedstat``, open (read again with :func:`_queued_s`)."""
     return os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
 
 
 def _queued_s(fd: int) -> float:
-    """:func:`_run_delay_s` of the thread whose ``schedstat`` ``fd`` is (one ``pread``)."""
+    """How long the thread whose ``schedstat`` ``fd`` is has waited runnable for a core, in all
+    [s] (the kernel's ``schedstat``: time on a run queue, not running; one ``pread``)."""
     return int(os.pread(fd, 128, 0).split()[1]) * 1e-9
+
+
+def _run_delay_s() -> float:
+    """:func:`_queued_s` of the calling thread."""
+    fd = _schedstat_fd()
+    try:
+        return _queued_s(fd)
+    finally:
+        os.close(fd)
 
 
 def _late(queued_s: float) -> str:

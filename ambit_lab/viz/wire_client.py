@@ -258,8 +258,8 @@ class WireClient(HeadlessClient):
         finally:
             with self._cv:
                 self._watch = None
-        on_socket = None if watch.on_socket_at is None else watch.on_socket_at - self.sent_at
-        return Answer(1e3 * (shown - t0), None if on_socket is None else 1e3 * on_socket)
+        at = watch.on_socket_at
+        return Answer(1e3 * (shown - t0), None if at is None else 1e3 * (at - self.sent_at))
 
 
 __all__ = [
