@@ -85,8 +85,7 @@ def test_workbench_in_chromium(workbench: Any, tmp_path: Path) -> None:
             _wait_text(page, rf"main-s0-{EPISODE:06d}")
             fan = workbench.data.fan(EPISODE)
             n_valid = int(fan.valid[:, tolerance_index("mild")].sum())
-            m = _wait_text(page, r"(\d+) valid / (\d+)")
-            assert (int(m.group(1)), int(m.group(2))) == (n_valid, len(fan))
+            _wait_text(page, rf"\b{n_valid} valid / {len(fan)}\b")  # (with the task: test_wire_tab)
             assert int(_wait_text(page, r"survive: (\d+)").group(1)) == n_valid
             screenshot(page, SHOTS / "02_episode.png")
 

@@ -1,23 +1,37 @@
 """A tab driven over the websocket as a browser drives it (:class:`WireClient`): the workbench's
-buttons and fields answer with the library's counts, and two users' tabs keep their own state."""
+buttons and fields answer with the library's counts, two users' tabs keep their own state, and a
+chosen episode's task and counts reach the page in one window."""
 
 from __future__ import annotations
 
 import asyncio
 import dataclasses
+import time
 from typing import Any
 
 import pytest
 
 from ambit_lab.planner import ConstraintSet, PelvisKeepOutBox
-from ambit_lab.planner.fan import default_keep_out_box
+from ambit_lab.planner.fan import default_keep_out_box, tolerance_index
 from ambit_lab.viz.wire_client import WireClient
 from ambit_lab.viz.workbench import survivors
 
 
-def _connect(workbench: Any) -> tuple[WireClient, Any]:
+class _Frames(WireClient):
+    """A :class:`WireClient` that keeps the text the page shows after each window."""
+
+    def __init__(self, port: int) -> None:
+        self.frames: list[str] = []
+        super().__init__(port)
+
+    def _answered(self, on_socket: float | None) -> None:
+        super()._answered(on_socket)
+        self.frames.append(self._text())
+
+
+def _connect(workbench: Any, kind: type[WireClient] = WireClient) -> tuple[Any, Any]:
     before = set(workbench.sessions)
-    client = WireClient(workbench.server.get_port())
+    client = kind(workbench.server.get_port())
     tab = workbench.new_session(before)
     client.wait_for_text("no constraints: survive:", 60.0)
     return client, tab
@@ -129,4 +143,35 @@ def test_a_quick_answer_runs_on_the_loop_when_the_tab_is_free(workbench: Any) ->
         assert where == [True, False, False]
     finally:
         tab.foreground.on_loop = True
+        a.close()
+
+
+def test_a_chosen_episodes_task_and_its_counts_show_together(workbench: Any) -> None:
+    """Choosing an episode shows its task line and its counts in the same window, even when
+    the tab's thread is held between the two (as a loaded machine preempts it): the page never
+    shows the new task beside the old task's counts (a browser test once read them so)."""
+    a, tab = _connect(workbench, _Frames)
+    episode = 18
+    fan = workbench.data.fan(episode)
+    n_valid = int(fan.valid[:, tolerance_index(tab.state.tolerance)].sum())
+    counts, task_id = f"{n_valid} valid / {len(fan)}", f"main-s0-{episode:06d}"
+    assert counts not in a.text() and task_id not in a.text()
+    assert tab.wait_idle()  # the first episode's scene sent (its windows would split this one)
+    show_counts = tab.gui.show_counts
+
+    def held(st: Any) -> None:
+        time.sleep(0.2)  # viser's event loop sends a window on its own meanwhile
+        show_counts(st)
+
+    tab.gui.show_counts = held
+    try:
+        first = len(a.frames)
+        dropdown = a.find("episode", "GuiDropdownMessage", 30.0)
+        a.send_update(dropdown, value=workbench.data.episode_label(episode))
+        a.wait_for_text(counts, 30.0)
+        shown = [f for f in a.frames[first:] if task_id in f]
+        assert shown and all(counts in f for f in shown), shown[0]
+        assert tab.wait_idle()
+    finally:
+        tab.gui.show_counts = show_counts
         a.close()

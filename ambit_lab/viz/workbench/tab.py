@@ -213,9 +213,10 @@ class Tab:
         self._refilter()
         valid = fan.valid[:, tolerance_index(st.tolerance)]
         ok = np.flatnonzero(valid & st.mask)
-        self.gui.show_task(st, None)
-        self.gui.show_counts(st)
-        self.gui.show_samples(st)
+        with self.api.atomic():  # the new task never shows beside the old one's counts
+            self.gui.show_task(st, None)
+            self.gui.show_counts(st)
+            self.gui.show_samples(st)
         self.closed_loop.reset()  # its results were for the previous task
         self.scene.show_task(self.data.hand_targets(task))
         self.scene.show_fan(fan)
