@@ -32,7 +32,7 @@ Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--js
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-loop-idle] [--no-answers-first]
 [--ab-period-s S [--ab-what affinity|answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
-send_first|slice|switch_interval]]
+send_first|slice|switch_interval|users_idle]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -61,20 +61,23 @@ the quick answers on viser's event loop against on its thread pool (``Foreground
 0.1 ms slice and the workers' for 100 ms (EEVDF, Linux 6.12+: a waking thread with the shorter
 slice preempts at once; ``sched_slice.py``) against the default slice (``slice_ab``); with
 ``--ab-what affinity``, the closed-loop workers pinned to the last core against free on all
-(``affinity_ab``);
+(``affinity_ab``); with ``--ab-what users_idle``, the wire users' processes under
+``SCHED_IDLE`` (a real user's browser is on a machine of its own: idle, the rig's users take a
+core only when the server leaves one) against the default policy (``users_idle_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json as json_lib
 import multiprocessing as mp
 import os
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -108,6 +111,7 @@ AbWhat = Literal[
     "affinity",
     "slice",
     "switch_interval",
+    "users_idle",
 ]
 
 OUT = {
@@ -464,7 +468,8 @@ def run_wire(
             _log(f"{what}; five users editing (block {b + 1} of {blocks})")
             if b == 0:
                 tracer = load_trace.Trace().install(wb.server, wb.foreground) if trace else None
-                ab = _alternation(wb, ab_what, ab_period_s) if ab_period_s else None
+                pids = [p.pid for p, _, _ in users]
+                ab = _alternation(wb, ab_what, ab_period_s, pids) if ab_period_s else None
             cpu0, t0 = cpu_snapshot(kinds), time.perf_counter()
             for i, ((_, c, _), plan) in enumerate(zip(users[:5], plans, strict=True)):
                 c.send(plan | {"start_delay_s": i * think_s / 5})  # starts spread over one pause
@@ -686,12 +691,23 @@ def _default_slice_s() -> float:
     return default
 
 
-def _alternation(wb: Any, what: AbWhat, period_s: float) -> Alternation:
+def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = ()) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (left as ``--loop-idle`` says), a heartbeat thread (off by default), the
     constraint fields kept for reuse, the answer sent before the callback goes on, a 1 ms
     switch interval (off by default: the interval the server had), short slices for the server
-    and long ones for the workers, or the workers pinned to one core (both off by default)."""
+    and long ones for the workers, the workers pinned to one core, or the wire users (process
+    ids ``users``) under ``SCHED_IDLE`` (the last three off by default)."""
+    if what == "users_idle":  # every thread of the users' processes idle, or back to normal
+
+        def users_policy(on: bool) -> None:
+            pol = os.SCHED_IDLE if on else os.SCHED_OTHER
+            for pid in users:
+                for tid in threads_of(pid):
+                    with contextlib.suppress(OSError):  # (a thread that has just ended)
+                        os.sched_setscheduler(tid, pol, os.sched_param(0))
+
+        return Alternation(users_policy, period_s, default_on=False)
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         pids = _worker_pids(wb, what)
 
