@@ -52,6 +52,7 @@ class ClosedLoopGui:
     """
 
     def __init__(self, api: Api, on_run: Callable[[], None]) -> None:
+        self.api = api
         g = api.gui
         with g.add_folder("Closed loop"):
             self.run_btn = g.add_button("Run closed loop")
@@ -65,9 +66,12 @@ class ClosedLoopGui:
         return f"ClosedLoopGui({self.status_md.content!r})"
 
     def show(self, cl: ClosedLoopState) -> None:
-        for md, text in ((self.status_md, status_markdown(cl)), (self.table_md, table(cl))):
-            if md.content != text:
-                md.content = text
+        """The run's line and its table, in one window; the table first, so that a page never
+        shows "done" above a table still waiting for a column (should a full window split)."""
+        with self.api.atomic():
+            for md, text in ((self.table_md, table(cl)), (self.status_md, status_markdown(cl))):
+                if md.content != text:
+                    md.content = text
 
 
 def status_markdown(cl: ClosedLoopState) -> str:

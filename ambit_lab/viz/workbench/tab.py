@@ -213,10 +213,10 @@ class Tab:
         self._refilter()
         valid = fan.valid[:, tolerance_index(st.tolerance)]
         ok = np.flatnonzero(valid & st.mask)
-        with self.api.atomic():  # the new task never shows beside the old one's counts
-            self.gui.show_task(st, None)
-            self.gui.show_counts(st)
+        with self.api.atomic():  # one window; the task line last, so that it never shows
+            self.gui.show_counts(st)  # beside the old task's counts, should a full window split
             self.gui.show_samples(st)
+            self.gui.show_task(st, None)
         self.closed_loop.reset()  # its results were for the previous task
         self.scene.show_task(self.data.hand_targets(task))
         self.scene.show_fan(fan)
