@@ -201,11 +201,14 @@ class Tab:
         ep = self.data.episode(i)
         with self.lock:
             self.state.saved.episode, self.state.saved.task = i, None
-            self._show_episode(ep, self.data.fan(i), self.data.task_of(ep))
             label = next(k for k, v in self._label_to_episode.items() if v == i)
-            self.gui.show_task(self.state, label)
+            self._show_episode(ep, self.data.fan(i), self.data.task_of(ep), label)
 
-    def _show_episode(self, ep: EpisodeResult, fan: Fan, task: Task) -> None:
+    def _show_episode(
+        self, ep: EpisodeResult, fan: Fan, task: Task, episode_label: str | None = None
+    ) -> None:
+        """Show ``ep`` (its ``fan``, its ``task``), with ``episode_label`` chosen in the episode
+        dropdown (None: a task that is not a dataset episode)."""
         st = self.state
         st.episode, st.fan, st.task = ep, fan, task
         st.saved.ghosts = []
@@ -216,7 +219,7 @@ class Tab:
         with self.api.atomic():  # one window; the task line last, so that it never shows
             self.gui.show_counts(st)  # beside the old task's counts, should a full window split
             self.gui.show_samples(st)
-            self.gui.show_task(st, None)
+            self.gui.show_task(st, episode_label)
         self.closed_loop.reset()  # its results were for the previous task
         self.scene.show_task(self.data.hand_targets(task))
         self.scene.show_fan(fan)
