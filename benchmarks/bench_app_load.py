@@ -691,6 +691,23 @@ def _default_slice_s() -> float:
     return default
 
 
+def _idle_switch(pids: Sequence[int], every_thread: bool) -> Callable[[bool], None]:
+    """Put processes ``pids`` under ``SCHED_IDLE`` (on) or back under ``SCHED_OTHER`` (off):
+    their main threads, or ``every_thread`` (a thread that has just ended is passed over)."""
+
+    def switch(on: bool) -> None:
+        policy = os.SCHED_IDLE if on else os.SCHED_OTHER
+        for pid in pids:
+            if not every_thread:
+                os.sched_setscheduler(pid, policy, os.sched_param(0))
+                continue
+            for tid in threads_of(pid):
+                with contextlib.suppress(OSError):
+                    os.sched_setscheduler(tid, policy, os.sched_param(0))
+
+    return switch
+
+
 def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = ()) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (left as ``--loop-idle`` says), a heartbeat thread (off by default), the
@@ -699,24 +716,10 @@ def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = 
     and long ones for the workers, the workers pinned to one core, or the wire users (process
     ids ``users``) under ``SCHED_IDLE`` (the last three off by default)."""
     if what == "users_idle":  # every thread of the users' processes idle, or back to normal
-
-        def users_policy(on: bool) -> None:
-            pol = os.SCHED_IDLE if on else os.SCHED_OTHER
-            for pid in users:
-                for tid in threads_of(pid):
-                    with contextlib.suppress(OSError):  # (a thread that has just ended)
-                        os.sched_setscheduler(tid, pol, os.sched_param(0))
-
-        return Alternation(users_policy, period_s, default_on=False)
+        return Alternation(_idle_switch(users, every_thread=True), period_s, default_on=False)
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
-        pids = _worker_pids(wb, what)
-
-        def policy(on: bool) -> None:
-            for pid in pids:
-                pol = os.SCHED_IDLE if on else os.SCHED_OTHER
-                os.sched_setscheduler(pid, pol, os.sched_param(0))
-
-        return Alternation(policy, period_s, default_on=wb.cfg.loop_idle)
+        switch = _idle_switch(_worker_pids(wb, what), every_thread=False)
+        return Alternation(switch, period_s, default_on=wb.cfg.loop_idle)
     if what == "slice":  # the server's threads on a short slice, the workers' on a long one
         workers = _worker_pids(wb, what, required=False)
         default = _default_slice_s()
