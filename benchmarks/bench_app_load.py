@@ -32,7 +32,7 @@ Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--js
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-loop-idle] [--no-answers-first]
 [--ab-period-s S [--ab-what affinity|answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
-send_first|slice|switch_interval|users_idle]]
+send_first|slice|split|switch_interval|users_idle]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -63,7 +63,10 @@ slice preempts at once; ``sched_slice.py``) against the default slice (``slice_a
 ``--ab-what affinity``, the closed-loop workers pinned to the last core against free on all
 (``affinity_ab``); with ``--ab-what users_idle``, the wire users' processes under
 ``SCHED_IDLE`` (a real user's browser is on a machine of its own: idle, the rig's users take a
-core only when the server leaves one) against the default policy (``users_idle_ab``);
+core only when the server leaves one) against the default policy (``users_idle_ab``); with
+``--ab-what split``, the server's threads on the first core and the wire users' on the last
+(the closed-loop workers free: a core the users never take, as users on machines of their own
+would leave it) against all free (``split_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -110,6 +113,7 @@ AbWhat = Literal[
     "send_first",
     "affinity",
     "slice",
+    "split",
     "switch_interval",
     "users_idle",
 ]
@@ -742,6 +746,18 @@ def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = 
                     os.sched_setaffinity(tid, cores[-1:] if on else cores)
 
         return Alternation(pin, period_s, default_on=False)
+    if what == "split":  # the server on the first core, the users on the last, or all free
+        cores = sorted(os.sched_getaffinity(0))
+        if len(cores) < 2:
+            raise SystemExit(f"--ab-what split needs two cores or more, this has {cores}")
+
+        def split(on: bool) -> None:
+            for pids, mine in (([os.getpid()], cores[:1]), (users, cores[-1:])):
+                for tid in (t for pid in pids for t in threads_of(pid)):
+                    with contextlib.suppress(OSError):  # a thread that has just ended
+                        os.sched_setaffinity(tid, mine if on else cores)
+
+        return Alternation(split, period_s, default_on=False)
     if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or as it was
         was = sys.getswitchinterval()
         return Alternation(lambda on: sys.setswitchinterval(1e-3 if on else was), period_s, False)

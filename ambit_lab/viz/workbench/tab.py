@@ -679,6 +679,7 @@ class Tab:
             if st.task is not None and st.playback_t_s >= st.duration_s - 1e-6:
                 self.seek(0.0)
             st.playing = True
+        self.clock.wake()
 
     def pause(self) -> None:
         with self.lock:
