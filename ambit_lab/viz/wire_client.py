@@ -62,7 +62,8 @@ class Answer:
 
     Attributes:
         shown_ms: from the edit's action (finding the component, showing the edit, sending it)
-            until the answer shows here (its window received, decoded and applied).
+            until the answer shows here (its window received, decoded and applied, stamped
+            by the thread that read it: a page shows what its own thread decoded).
         on_socket_ms: from the edit's send until the window that showed the answer was on this
             client's socket (the kernel's stamp); ``None`` where the kernel gives no stamps.
     """
@@ -73,10 +74,13 @@ class Answer:
 
 @dataclass
 class _Watch:
-    """A text awaited, and the socket arrival of the first window that showed it [s]."""
+    """A text awaited, and the first window that showed it: when it was on the socket, and when
+    it had been applied here (by the thread that read it, as a page shows what its own thread
+    decoded; the waiting thread's wake-up after it is the script's, not the page's) [s]."""
 
     text: str
     on_socket_at: float | None = None
+    shown_at: float | None = None
     hit: bool = False
 
 
@@ -149,7 +153,7 @@ class WireClient(HeadlessClient):
         lock: the awaited text's window is the first that shows it."""
         w = self._watch
         if w is not None and not w.hit and w.text in self._text():
-            w.hit, w.on_socket_at = True, on_socket
+            w.hit, w.on_socket_at, w.shown_at = True, on_socket, time.perf_counter()
 
     # -- reading the GUI ----------------------------------------------------------------------
     def text(self) -> str:
@@ -259,6 +263,7 @@ class WireClient(HeadlessClient):
             with self._cv:
                 self._watch = None
         at = watch.on_socket_at
+        shown = shown if watch.shown_at is None else watch.shown_at  # (None: shown by act())
         return Answer(1e3 * (shown - t0), None if at is None else 1e3 * (at - self.sent_at))
 
 

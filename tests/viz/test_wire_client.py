@@ -111,6 +111,14 @@ def test_an_answer_is_timed_to_the_socket_apart_from_this_process_reading_it(
         assert slow.on_socket_ms < 100.0 < slow.shown_ms - slow.on_socket_ms
         with pytest.raises(ValueError, match="already"):
             client.answer(lambda: None, "clicks: 2", 1.0)
+
+        def click_then_look_away() -> None:  # the answer arrives while the script is busy
+            client.click("Ping")
+            time.sleep(0.15)
+
+        late = client.answer(click_then_look_away, "clicks: 3", 30.0)
+        assert late.on_socket_ms is not None
+        assert late.on_socket_ms <= late.shown_ms < 100.0  # shown when read, not when looked at
     finally:
         client.close()
 
