@@ -15,10 +15,12 @@ with the stamp of the read that completed it.
 from __future__ import annotations
 
 import collections
+import functools
 import socket
 import struct
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 from websockets.frames import Frame, Opcode
@@ -61,24 +63,41 @@ class StampedSocket(socket.socket):
         return data
 
 
+#: ``on_message(data, on_socket_at)``: a whole binary message and its stamp [s] (or None)
+OnMessage = Callable[[bytes, "float | None"], None]
+
+
 class StampedConnection(ClientConnection):
     """A client connection that keeps, for each message received, the kernel's stamp of the
     read that completed it (``arrivals``, in the order :meth:`recv` returns the messages; pop
-    one per message)."""
+    one per message).
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+    With ``on_message``, each binary message that comes in one frame (as viser sends its
+    windows) is handed to it by the thread that read it, with its stamp, instead of being
+    queued for :meth:`recv` (one thread fewer to wake before it is seen, as in a page, whose
+    one thread reads and shows); the others are queued as before."""
+
+    def __init__(self, *args: Any, on_message: OnMessage | None = None, **kwargs: Any) -> None:
         self.arrivals: collections.deque[float | None] = collections.deque()
+        self.on_message = on_message
         super().__init__(*args, **kwargs)
 
     def process_event(self, event: Any) -> None:
         if isinstance(event, Frame) and event.opcode in _DATA and event.fin:
-            self.arrivals.append(getattr(self.socket, "received_at", None))  # before it is read
+            at = getattr(self.socket, "received_at", None)  # (before it is read)
+            if self.on_message is not None and event.opcode is Opcode.BINARY:
+                self.on_message(bytes(event.data), at)  # a whole message in one frame
+                return
+            self.arrivals.append(at)
         super().process_event(event)
 
 
-def connect(host: str, port: int, **kwargs: Any) -> StampedConnection:
+def connect(
+    host: str, port: int, on_message: OnMessage | None = None, **kwargs: Any
+) -> StampedConnection:
     """A websocket to ``ws://host:port`` whose messages carry their arrival on this socket
-    (:class:`StampedConnection`; the stamps are ``None`` where the kernel gives none)."""
+    (:class:`StampedConnection`, ``on_message`` set before the first message can arrive; the
+    stamps are ``None`` where the kernel gives none)."""
     sock = StampedSocket(socket.AF_INET, socket.SOCK_STREAM)
     try:
         sock.enable_stamps()
@@ -87,13 +106,15 @@ def connect(host: str, port: int, **kwargs: Any) -> StampedConnection:
     except OSError:
         sock.close()
         raise
-    ws = ws_connect(f"ws://{host}:{port}", sock=sock, create_connection=StampedConnection, **kwargs)
+    make = functools.partial(StampedConnection, on_message=on_message)
+    ws = ws_connect(f"ws://{host}:{port}", sock=sock, create_connection=make, **kwargs)  # type: ignore[arg-type]
     assert isinstance(ws, StampedConnection)
     return ws
 
 
 __all__ = [
     "SO_TIMESTAMPNS",
+    "OnMessage",
     "StampedConnection",
     "StampedSocket",
     "connect",

@@ -14,6 +14,7 @@ which leaves out this process's own wait for a core and its interpreter.
 from __future__ import annotations
 
 import collections
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -25,6 +26,8 @@ import zstandard
 
 from ambit_lab.viz import socket_stamps
 from ambit_lab.viz.headless_client import HeadlessClient
+
+log = logging.getLogger(__name__)
 
 _HEADER = 16  # [bytes] decompressed and compressed sizes, little-endian uint64 each
 STAMPS_KEPT = 64  # windows whose send and arrival times a client keeps
@@ -112,24 +115,34 @@ class WireClient(HeadlessClient):
         super().__init__(port, host)
 
     def _connect(self, host: str, port: int) -> socket_stamps.StampedConnection:
-        return socket_stamps.connect(host, port, **self.WS_OPTIONS)
+        return socket_stamps.connect(host, port, self._window, **self.WS_OPTIONS)
 
     def __repr__(self) -> str:
         return f"WireClient(components={len(self.components)}, windows={self.windows})"
 
+    def _window(self, raw: bytes, on_socket: float | None) -> None:
+        """One window from the server, on the socket at ``on_socket`` [s], in the thread that
+        read it: decoded and applied (a window that cannot be decoded is dropped, logged)."""
+        try:
+            messages, sent_at = decode_stamped_window(raw)
+        except (ValueError, zstandard.ZstdError, msgspec.DecodeError):
+            log.exception("a window from the server could not be decoded")
+            return
+        self.stamps.append((sent_at, on_socket, time.perf_counter()))  # before waiters wake
+        with self._cv:  # (reentrant) the waiters wake once both are done
+            self._apply(messages)
+            self._answered(on_socket)
+        self.windows += 1
+
     def _drain(self) -> None:
+        """A message in more than one frame is read here (a text one dropped); the windows
+        viser sends, one frame each, reach :meth:`_window` from the socket's reading thread."""
         try:
             while True:
                 raw = self.ws.recv()
                 on_socket = self.ws.arrivals.popleft()  # (stamped before recv() returned it)
                 if isinstance(raw, bytes):
-                    messages, sent_at = decode_stamped_window(raw)
-                    stamp = (sent_at, on_socket, time.perf_counter())  # before its waiters wake
-                    self.stamps.append(stamp)
-                    with self._cv:  # (reentrant) the waiters wake once both are done
-                        self._apply(messages)
-                        self._answered(on_socket)
-                    self.windows += 1
+                    self._window(raw, on_socket)
         except Exception:  # the connection closed
             with self._cv:
                 self._cv.notify_all()
