@@ -31,8 +31,8 @@ episode, own box), and the closed-loop tab kept no constraints.
 Run: ``.venv/bin/python benchmarks/bench_app_load.py [--mode wire|browser] [--json] [--write]
 [--reps 4] [--rounds 3] [--viewport 1200x760] [--face-ratio 0.07] [--switch-interval-s S]
 [--loop-nice N] [--no-loop-idle] [--no-answers-first]
-[--ab-period-s S [--ab-what affinity|answers_first|loop_idle|heartbeat|on_loop|reuse_editors|
-send_first|slice|split|switch_interval|users_idle]]
+[--ab-period-s S [--ab-what affinity|answers_first|loop_idle|loop_user_idle|heartbeat|on_loop|
+reuse_editors|send_first|slice|split|switch_interval|users_idle]]
 [--trace PATH] [--interleave] [--no-closed-loops]``;
 ``--no-closed-loops`` leaves the sixth tab open and idle (a diagnostic: what the five editors
 cost each other, without the closed loops);
@@ -66,7 +66,10 @@ slice preempts at once; ``sched_slice.py``) against the default slice (``slice_a
 core only when the server leaves one) against the default policy (``users_idle_ab``); with
 ``--ab-what split``, the server's threads on the first core and the wire users' on the last
 (the closed-loop workers free: a core the users never take, as users on machines of their own
-would leave it) against all free (``split_ab``);
+would leave it) against all free (``split_ab``); with ``--ab-what loop_user_idle``, the
+sixth user's process alone (the closed-loop user, whose times are not the bar's: it decodes
+each closed loop's large windows) under ``SCHED_IDLE`` against the default policy
+(``loop_user_idle_ab``);
 ``--write`` writes ``results/app/bench_load_wire.json`` or ``bench_load.json`` (by default
 nothing is written: ``make bench`` runs it).
 """
@@ -108,6 +111,7 @@ AbWhat = Literal[
     "answers_first",
     "heartbeat",
     "loop_idle",
+    "loop_user_idle",
     "on_loop",
     "reuse_editors",
     "send_first",
@@ -721,6 +725,8 @@ def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = 
     ids ``users``) under ``SCHED_IDLE`` (the last three off by default)."""
     if what == "users_idle":  # every thread of the users' processes idle, or back to normal
         return Alternation(_idle_switch(users, every_thread=True), period_s, default_on=False)
+    if what == "loop_user_idle":  # the same for the closed-loop user alone (the sixth)
+        return Alternation(_idle_switch(users[5:], every_thread=True), period_s, default_on=False)
     if what == "loop_idle":  # the workers' main threads under SCHED_IDLE, or back at nice
         switch = _idle_switch(_worker_pids(wb, what), every_thread=False)
         return Alternation(switch, period_s, default_on=wb.cfg.loop_idle)
