@@ -21,18 +21,17 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import tyro
 import viser
 from bench_app_browser import median, serve_workbench
+from bench_tab_close import EPISODES, open_tabs
 
 from ambit_lab.provenance import provenance, write_json_with_provenance
 from ambit_lab.viz.wire_client import WireClient
 
-EPISODES = (18, 7, 11, 16, 19, 18)  # one demo episode per tab
 SETTLE_S = 5.0  # after the tabs are drawn, before the first window [s]
 
 
@@ -69,23 +68,9 @@ def measure(windows: int, window_s: float) -> dict[str, Any]:
     }
 
 
-@contextlib.contextmanager
-def _users(port: int, wb: Any = None) -> Iterator[list[WireClient]]:
-    """Six wire tabs on ``port`` (each a workbench tab of ``wb`` when given, on its episode)."""
-    users: list[WireClient] = []
-    try:
-        for ep in EPISODES:
-            before = None if wb is None else set(wb.sessions)
-            users.append(WireClient(port))
-            if wb is not None:
-                wb.new_session(before).load_episode(ep)
-        if wb is not None:
-            for tab in list(wb.sessions.values()):
-                tab.wait_idle(60.0)
-        yield users
-    finally:
-        for u in users:
-            u.close()
+def _closed(users: list[WireClient]) -> None:
+    for u in users:
+        u.close()
 
 
 def bare(windows: int, window_s: float) -> dict[str, Any]:
@@ -96,19 +81,25 @@ def bare(windows: int, window_s: float) -> dict[str, Any]:
     def _(client: viser.ClientHandle) -> None:
         client.gui.add_markdown("survive: 0")
 
+    users: list[WireClient] = []
     try:
-        with _users(server.get_port()) as users:
-            for u in users:
-                u.wait_for_text("survive: 0")
-            return measure(windows, window_s)
+        while len(users) < len(EPISODES):
+            users.append(WireClient(server.get_port()))
+            users[-1].wait_for_text("survive: 0")
+        return measure(windows, window_s)
     finally:
+        _closed(users)
         server.stop()
 
 
 def workbench(windows: int, window_s: float) -> dict[str, Any]:
     """The workbench (R1, shipped demo data), six tabs on their episodes, idle."""
-    with serve_workbench() as wb, _users(wb.server.get_port(), wb):
-        return measure(windows, window_s)
+    with serve_workbench() as wb:
+        users, _ = open_tabs(wb)
+        try:
+            return measure(windows, window_s)
+        finally:
+            _closed(users)
 
 
 def main(

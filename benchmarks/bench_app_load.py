@@ -716,6 +716,26 @@ def _idle_switch(pids: Sequence[int], every_thread: bool) -> Callable[[bool], No
     return switch
 
 
+def _pin_switch(
+    what: AbWhat, pins: Callable[[list[int]], list[tuple[Sequence[int], list[int]]]]
+) -> Callable[[bool], None]:
+    """Pin every thread of each group of processes to its cores (on), or free them on all
+    (off): ``pins(cores)`` gives the groups, ``(pids, their cores)``, from this machine's
+    cores (``--ab-what what`` needs two or more: ``SystemExit`` with the reason)."""
+    cores = sorted(os.sched_getaffinity(0))
+    if len(cores) < 2:
+        raise SystemExit(f"--ab-what {what} needs two cores or more, this has {cores}")
+    groups = pins(cores)
+
+    def pin(on: bool) -> None:
+        for pids, mine in groups:
+            for tid in (t for pid in pids for t in threads_of(pid)):
+                with contextlib.suppress(OSError):  # a thread that has just ended
+                    os.sched_setaffinity(tid, mine if on else cores)
+
+    return pin
+
+
 def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = ()) -> Alternation:
     """The A/B of ``what``: the answers-first gate, the closed-loop workers under
     ``SCHED_IDLE`` (left as ``--loop-idle`` says), a heartbeat thread (off by default), the
@@ -742,27 +762,9 @@ def _alternation(wb: Any, what: AbWhat, period_s: float, users: Sequence[int] = 
         return Alternation(slices, period_s, default_on=False)
     if what == "affinity":  # the workers pinned to the last core, or free on all of them
         workers = _worker_pids(wb, what)
-        cores = sorted(os.sched_getaffinity(0))
-        if len(cores) < 2:
-            raise SystemExit(f"--ab-what affinity needs two cores or more, this has {cores}")
-
-        def pin(on: bool) -> None:
-            for pid in workers:
-                for tid in threads_of(pid):
-                    os.sched_setaffinity(tid, cores[-1:] if on else cores)
-
-        return Alternation(pin, period_s, default_on=False)
+        return Alternation(_pin_switch(what, lambda c: [(workers, c[-1:])]), period_s, False)
     if what == "split":  # the server on the first core, the users on the last, or all free
-        cores = sorted(os.sched_getaffinity(0))
-        if len(cores) < 2:
-            raise SystemExit(f"--ab-what split needs two cores or more, this has {cores}")
-
-        def split(on: bool) -> None:
-            for pids, mine in (([os.getpid()], cores[:1]), (users, cores[-1:])):
-                for tid in (t for pid in pids for t in threads_of(pid)):
-                    with contextlib.suppress(OSError):  # a thread that has just ended
-                        os.sched_setaffinity(tid, mine if on else cores)
-
+        split = _pin_switch(what, lambda c: [([os.getpid()], c[:1]), (users, c[-1:])])
         return Alternation(split, period_s, default_on=False)
     if what == "switch_interval":  # the interpreter's switch interval at 1 ms, or as it was
         was = sys.getswitchinterval()

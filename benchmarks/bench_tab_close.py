@@ -53,20 +53,27 @@ class Heartbeat:
         self._stop.set()
 
 
+def open_tabs(wb: Any) -> tuple[list[WireClient], list[Any]]:
+    """Six wire users on the workbench ``wb``, each tab on its episode (:data:`EPISODES`) and
+    drawn: the users and their tabs."""
+    users, tabs = [], []
+    for _ in EPISODES:
+        before = set(wb.sessions)
+        users.append(WireClient(wb.server.get_port()))
+        tabs.append(wb.new_session(before))
+    for tab, ep in zip(tabs, EPISODES, strict=True):
+        tab.load_episode(ep)
+    for tab in tabs:
+        tab.wait_idle(60.0)
+    return users, tabs
+
+
 def closes(most: int, pause_s: float) -> list[dict[str, Any]]:
     """Open six tabs, then close them one by one; per close: tabs still open, the closed tabs
     waiting, and the heartbeat's worst lateness [ms]."""
     rows = []
     with serve_workbench(gc_closed_tabs_most=most) as wb:
-        users, tabs = [], []
-        for _ in EPISODES:
-            before = set(wb.sessions)
-            users.append(WireClient(wb.server.get_port()))
-            tabs.append(wb.new_session(before))
-        for tab, ep in zip(tabs, EPISODES, strict=True):
-            tab.load_episode(ep)
-        for tab in tabs:
-            tab.wait_idle(60.0)
+        users, tabs = open_tabs(wb)
         del tabs  # (a closed tab's objects are what the collection frees)
         beat = Heartbeat()
         time.sleep(pause_s)
